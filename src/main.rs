@@ -1,0 +1,2 @@
+//! The `activenem` command line.
+fn main() {}

@@ -1,0 +1,2 @@
+//! Defect tracking: director field, winding numbers, defect cores, linking over
+//! frames, event classification. Depends on `activenem-schemas`, never on the solver.
