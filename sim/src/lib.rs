@@ -2,3 +2,8 @@
 //! closure, the Stokes solve with a rigid object, and the D time stepping.
 //!
 //! Numerical kernels here never touch files or the command line.
+
+pub mod fem;
+pub mod geometry;
+pub mod mesh;
+pub mod stokes;

@@ -1,0 +1,116 @@
+//! Timing of the per-step Stokes work: assemble, numeric factorization,
+//! solve.
+
+use super::{Forcing, Result, RigidDof, StokesSolver};
+use crate::geometry::Container;
+use crate::mesh::Mesh;
+use std::time::Instant;
+
+/// One timing row.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BenchRow {
+    /// Element order.
+    pub k: usize,
+    /// Elements around.
+    pub n_theta: usize,
+    /// Elements along each ray.
+    pub n_r: usize,
+    /// Unknowns of the linear system.
+    pub n_dofs: usize,
+    /// Nonzeros of the matrix.
+    pub nnz: usize,
+    /// Assembly (element kernels + scatter), milliseconds (median).
+    pub assembly_ms: f64,
+    /// Numeric LU refactorization, milliseconds (median).
+    pub factor_ms: f64,
+    /// Triangular solves + post-processing, milliseconds (median).
+    pub solve_ms: f64,
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
+}
+
+/// Time `reps` assemble / factor / solve cycles of a free object with an
+/// anisotropic viscosity and an active stress, circle container R = 2,
+/// object a = 1 at (0.5, 0.2).
+pub fn bench_stokes(k: usize, n_theta: usize, n_r: usize, reps: usize) -> Result<BenchRow> {
+    let mesh = Mesh::new(Container::PAPER_CIRCLE, 1.0, k, n_theta, n_r, 2.0)?;
+    let mut s = StokesSolver::new(mesh, None, [0.5, 0.2])?;
+    s.set_rigid([RigidDof::Free; 3]);
+    let nq = s.n_quadrature();
+    let xq = s.quadrature_points();
+    let mut sv = vec![0.0; 5 * nq];
+    let mut sf = vec![0.0; 3 * nq];
+    for q in 0..nq {
+        let th = 0.7 * xq[2 * q] + 0.4 * xq[2 * q + 1];
+        let (c, si) = (th.cos(), th.sin());
+        sv[5 * q..5 * q + 5].copy_from_slice(&[
+            c.powi(4),
+            c.powi(3) * si,
+            c * c * si * si,
+            c * si.powi(3),
+            si.powi(4),
+        ]);
+        sf[3 * q..3 * q + 3].copy_from_slice(&[c * c, c * si, si * si]);
+    }
+    let f = Forcing {
+        beta: 1.0,
+        s: Some(&sv),
+        sigma_f: Some(&sf),
+        body: None,
+    };
+    // warm-up (first numeric factorization allocates)
+    s.assemble_and_solve(&f)?;
+    let (mut ta, mut tf, mut ts) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..reps.max(1) {
+        let t0 = Instant::now();
+        s.assemble(&f)?;
+        let t1 = Instant::now();
+        s.factor()?;
+        let t2 = Instant::now();
+        s.solve()?;
+        let t3 = Instant::now();
+        ta.push((t1 - t0).as_secs_f64() * 1e3);
+        tf.push((t2 - t1).as_secs_f64() * 1e3);
+        ts.push((t3 - t2).as_secs_f64() * 1e3);
+    }
+    Ok(BenchRow {
+        k,
+        n_theta,
+        n_r,
+        n_dofs: s.n_dofs(),
+        nnz: s.nnz(),
+        assembly_ms: median(&mut ta),
+        factor_ms: median(&mut tf),
+        solve_ms: median(&mut ts),
+    })
+}
+
+/// The default table: k = 2..5, meshes from about 2,000 to about 50,000
+/// unknowns.
+pub fn bench_stokes_default(reps: usize) -> Result<Vec<BenchRow>> {
+    let cases = [
+        (2, 32, 6),
+        (2, 64, 8),
+        (2, 128, 16),
+        (2, 256, 24),
+        (3, 32, 4),
+        (3, 48, 6),
+        (3, 96, 12),
+        (3, 160, 18),
+        (4, 16, 4),
+        (4, 32, 4),
+        (4, 64, 8),
+        (4, 128, 12),
+        (5, 16, 3),
+        (5, 24, 4),
+        (5, 48, 8),
+        (5, 96, 12),
+    ];
+    cases
+        .iter()
+        .map(|&(k, nt, nr)| bench_stokes(k, nt, nr, reps))
+        .collect()
+}

@@ -1,0 +1,1258 @@
+//! Taylor-Hood `Q_k / Q_(k-1)` Stokes solve on the moving O-grid with a rigid
+//! object.
+//!
+//! Weak form (MODEL.md): find `u`, `p` with
+//! `int (2E(u) + beta S:E(u)) : E(v) - int p div v = -int sigma_f : grad v
+//! `+ int f . v` and `-int q div u = 0`. The object's boundary velocity
+//! DOFs are replaced by its rigid DOFs `(U_x, U_y, Omega)`; each is free (zero
+//! net force or torque, natural in the weak form) or prescribed. The container
+//! wall carries a prescribed velocity (no slip by default).
+//!
+//! Quadrature data layout: element `e`, point `q = qj * nq + qi` (`qi`
+//! radial, `qj` angular) is global point `e * nq^2 + q`. Per point: `S` as
+//! 5 numbers `s1111, s1112, s1122, s1222, s2222`; `sigma_f` as 3 numbers
+//! `s11, s12, s22`; a body force as 2 numbers.
+//!
+//! The sparsity pattern never changes for a mesh: it is analysed once
+//! (COLAMD + symbolic LU), and each solve re-assembles in place (rayon over
+//! elements into per-element buffers, then a sequential scatter through
+//! precomputed positions), refactors numerically and solves, reusing all
+//! buffers.
+
+// Dense index loops are the clearest form for the element kernels.
+#![allow(clippy::needless_range_loop)]
+
+mod bench;
+mod resistance;
+
+pub use bench::{BenchRow, bench_stokes, bench_stokes_default};
+pub use resistance::{Resistance, resistance_matrix};
+
+use crate::fem::{GEOM_STRIDE, Lagrange1d, Tabulation, gauss_legendre, geometry_record};
+use crate::geometry::Vec2;
+use crate::mesh::{Mesh, MeshError};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::lu::{NumericLu, SymbolicLu, factorize_symbolic_lu};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, MatMut, Par};
+use rayon::prelude::*;
+
+/// Errors from the Stokes solver.
+#[derive(Debug, thiserror::Error)]
+pub enum StokesError {
+    /// Mesh construction or placement failed.
+    #[error(transparent)]
+    Mesh(#[from] MeshError),
+    /// A parameter is out of range.
+    #[error("invalid parameter: {0}")]
+    Invalid(String),
+    /// An input slice has the wrong length.
+    #[error("{name} has length {got}, expected {want}")]
+    Length {
+        /// Which input.
+        name: &'static str,
+        /// Its length.
+        got: usize,
+        /// The expected length.
+        want: usize,
+    },
+    /// The sparse factorization failed.
+    #[error("sparse LU failed: {0}")]
+    Factor(String),
+    /// The solve produced a non-finite value.
+    #[error("solve produced a non-finite value")]
+    NonFinite,
+    /// `solve` was called before `assemble`, or after changing which rigid
+    /// DOFs are free.
+    #[error("the system must be (re-)assembled before solving")]
+    NotAssembled,
+}
+
+/// Convenience result type.
+pub type Result<T> = std::result::Result<T, StokesError>;
+
+/// One rigid degree of freedom of the object.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RigidDof {
+    /// Free: its force (or torque) balance is imposed.
+    Free,
+    /// Prescribed velocity (or angular velocity).
+    Prescribed(f64),
+}
+
+impl RigidDof {
+    fn is_free(self) -> bool {
+        matches!(self, RigidDof::Free)
+    }
+}
+
+/// Prescribed velocity of the container wall.
+#[derive(Debug, Clone, PartialEq)]
+pub enum WallVelocity {
+    /// Rigid rotation about the origin at rate `omega` (0: no slip).
+    Rotation(f64),
+    /// Explicit values at the wall nodes, `[ux, uy]` per wall node in
+    /// `Mesh::wall_loop` order (length `2 n_ang`).
+    Nodal(Vec<f64>),
+}
+
+/// Forcing and viscous anisotropy at the quadrature points.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Forcing<'a> {
+    /// Coefficient of `S:E` in the viscous stress.
+    pub beta: f64,
+    /// `S` per quadrature point (5 each), or `None` for `S = 0`.
+    pub s: Option<&'a [f64]>,
+    /// `sigma_f` per quadrature point (3 each), or `None` for zero.
+    pub sigma_f: Option<&'a [f64]>,
+    /// Body force per quadrature point (2 each), or `None` for zero.
+    pub body: Option<&'a [f64]>,
+}
+
+/// Force (x, y) and torque on the object split by origin; each entry is
+/// `[F_x, F_y, T]`, exerted by the fluid on the object.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ObjectLoads {
+    /// Pressure part, `int p div V` for the rigid-mode test function `V`
+    /// (the weak form of `-int p n`).
+    pub pressure: [f64; 3],
+    /// Viscous part, `-int 2E(u) : E(V)` (the weak form of `int 2E n`).
+    pub viscous: [f64; 3],
+    /// Active part: `-int (beta S:E(u) + sigma_f) : grad V + int f . V`.
+    pub active: [f64; 3],
+}
+
+impl ObjectLoads {
+    /// Sum of the three parts.
+    pub fn total(&self) -> [f64; 3] {
+        std::array::from_fn(|i| self.pressure[i] + self.viscous[i] + self.active[i])
+    }
+}
+
+/// Target of a reduced element DOF.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Target {
+    Unknown(u32),
+    Wall(u32),
+    Fixed,
+}
+
+const NO_POS: u32 = u32::MAX;
+/// Largest supported order (stack scratch sizes).
+pub const MAX_ORDER: usize = 7;
+const MAX_NB: usize = (MAX_ORDER + 1) * (MAX_ORDER + 1);
+
+/// The Stokes solver for one mesh topology.
+pub struct StokesSolver {
+    mesh: Mesh,
+    k: usize,
+    nq: usize,
+    qx: Vec<f64>,
+    qw: Vec<f64>,
+    tab_v: Tabulation,
+    tab_p: Tabulation,
+    /// Pressure (GLL k-1) -> velocity (GLL k) nodes, 1-D, `[i_v * k + i_p]`.
+    p_to_v: Vec<f64>,
+    /// Pressure 1-D basis at Gauss points `[q * k + i]`.
+    p1_at_q: Vec<f64>,
+    x_o: Vec2,
+    geom: Vec<f64>,
+    // numbering
+    n_pang: usize,
+    n_prad: usize,
+    n_unknowns: usize,
+    rigid_offset: usize,
+    p_offset: usize,
+    nfull: usize,
+    nred0: usize,
+    targets: Vec<Target>, // per element, stride nfull (reduced order)
+    // rigid transform for ring-0 elements: per angular element, per object
+    // local node j, the (-sin, cos) * a lever.
+    rigid_lever: Vec<[f64; 2]>,
+    // linear system
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    values: Vec<f64>,
+    rhs: Vec<f64>,
+    sol: Vec<f64>,
+    pos: Vec<u32>,   // per element, stride nfull^2
+    elem: Vec<f64>,  // per element full matrix + rhs, stride nfull^2 + nfull
+    ring0: Vec<f64>, // per angular element reduced matrix + rhs
+    rigid_rows: [Vec<usize>; 3],
+    rigid_diag: [usize; 3],
+    symbolic: SymbolicLu<usize>,
+    numeric: NumericLu<usize, f64>,
+    factor_buf: MemBuffer,
+    solve_buf: MemBuffer,
+    // state
+    rigid: [RigidDof; 3],
+    assembled_mask: Option<[bool; 3]>,
+    factored: bool,
+    wall: WallVelocity,
+    wall_values: Vec<f64>,
+    node_x: Vec<f64>,
+    node_y: Vec<f64>,
+    // solution
+    u_nodes: Vec<f64>,
+    p_nodes: Vec<f64>,
+    p_at_v: Vec<f64>,
+    rigid_vel: [f64; 3],
+    loads: ObjectLoads,
+    p_shift: f64,
+    forcing_copy_beta: f64,
+}
+
+impl std::fmt::Debug for StokesSolver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("StokesSolver")
+            .field("k", &self.k)
+            .field("n_theta", &self.mesh.n_theta)
+            .field("n_r", &self.mesh.n_r)
+            .field("n_unknowns", &self.n_unknowns)
+            .finish()
+    }
+}
+
+impl StokesSolver {
+    /// Set up the solver for `mesh` with `nq` Gauss points per direction
+    /// (`None`: `k + 3`), placed at object centre `x_o`. All rigid DOFs start
+    /// free and the wall at rest.
+    pub fn new(mesh: Mesh, nq: Option<usize>, x_o: Vec2) -> Result<Self> {
+        let k = mesh.k;
+        if !(2..=MAX_ORDER).contains(&k) {
+            return Err(StokesError::Invalid(format!(
+                "order k = {k} (need 2..={MAX_ORDER})"
+            )));
+        }
+        let nq = nq.unwrap_or(k + 3);
+        if nq < k + 1 {
+            return Err(StokesError::Invalid(format!("nq = {nq} < k + 1")));
+        }
+        mesh.check_fit(x_o)?;
+        let (qx, qw) = gauss_legendre(nq);
+        let bv = Lagrange1d::gll(k);
+        let bp = Lagrange1d::gll(k - 1);
+        let tab_v = Tabulation::new(&bv, &qx);
+        let tab_p = Tabulation::new(&bp, &qx);
+        let mut p_to_v = vec![0.0; (k + 1) * k];
+        let mut scratch = vec![0.0; k];
+        for (iv, &xv) in bv.nodes.iter().enumerate() {
+            bp.eval(xv, &mut p_to_v[iv * k..(iv + 1) * k], &mut scratch);
+        }
+        let mut p1_at_q = vec![0.0; nq * k];
+        for (q, &x) in qx.iter().enumerate() {
+            bp.eval(x, &mut p1_at_q[q * k..(q + 1) * k], &mut scratch);
+        }
+
+        let n_el = mesh.n_elements();
+        let (n_theta, n_r) = (mesh.n_theta, mesh.n_r);
+        let n_ang = mesh.n_ang();
+        let n_rad = mesh.n_rad();
+        let n_pang = n_theta * (k - 1);
+        let n_prad = n_r * (k - 1) + 1;
+        let n_vel = 2 * n_ang * (n_rad - 2);
+        let rigid_offset = n_vel;
+        let p_offset = n_vel + 3;
+        let n_unknowns = p_offset + n_pang * n_prad - 1;
+        let k1 = k + 1;
+        let nbv = k1 * k1;
+        let nbp = k * k;
+        let nfull = 2 * nbv + nbp;
+        let nred0 = nfull - 2 * k1 + 3;
+
+        // Targets in reduced order. Non-ring-0: the full order. Ring 0: the
+        // full order without the object velocity DOFs (i = 0), then 3 rigid.
+        let mut targets = vec![Target::Fixed; n_el * nfull];
+        for e in 0..n_el {
+            let (et, er) = (e / n_r, e % n_r);
+            let mut list = Vec::with_capacity(nfull);
+            for j in 0..k1 {
+                for i in 0..k1 {
+                    let a = (et * k + j) % n_ang;
+                    let r = er * k + i;
+                    for c in 0..2 {
+                        if r == 0 {
+                            continue; // replaced by rigid DOFs
+                        }
+                        let t = if r == n_rad - 1 {
+                            Target::Wall((2 * a + c) as u32)
+                        } else {
+                            Target::Unknown((2 * (a * (n_rad - 2) + r - 1) + c) as u32)
+                        };
+                        list.push(t);
+                    }
+                }
+            }
+            if er != 0 {
+                // no object nodes: list has 2 nbv entries in full order
+                debug_assert_eq!(list.len(), 2 * nbv);
+            }
+            for j in 0..k {
+                for i in 0..k {
+                    let ap = (et * (k - 1) + j) % n_pang;
+                    let rp = er * (k - 1) + i;
+                    let gp = ap * n_prad + rp;
+                    list.push(if gp == 0 {
+                        Target::Fixed
+                    } else {
+                        Target::Unknown((p_offset + gp - 1) as u32)
+                    });
+                }
+            }
+            if er == 0 {
+                for r in 0..3 {
+                    list.push(Target::Unknown((rigid_offset + r) as u32));
+                }
+                debug_assert_eq!(list.len(), nred0);
+            } else {
+                debug_assert_eq!(list.len(), nfull);
+            }
+            targets[e * nfull..e * nfull + list.len()].copy_from_slice(&list);
+        }
+
+        let mut rigid_lever = vec![[0.0; 2]; n_theta * k1];
+        for et in 0..n_theta {
+            for j in 0..k1 {
+                let phi = mesh.angle(et, mesh.gll[j]);
+                rigid_lever[et * k1 + j] = [-mesh.radius * phi.sin(), mesh.radius * phi.cos()];
+            }
+        }
+
+        // Sparsity pattern.
+        let mut cols: Vec<Vec<usize>> = vec![Vec::new(); n_unknowns];
+        for e in 0..n_el {
+            let nr = if e % n_r == 0 { nred0 } else { nfull };
+            let t = &targets[e * nfull..e * nfull + nr];
+            for tb in t {
+                if let Target::Unknown(gb) = *tb {
+                    let col = &mut cols[gb as usize];
+                    for ta in t {
+                        if let Target::Unknown(ga) = *ta {
+                            col.push(ga as usize);
+                        }
+                    }
+                }
+            }
+        }
+        for r in 0..3 {
+            cols[rigid_offset + r].push(rigid_offset + r);
+        }
+        let mut col_ptr = Vec::with_capacity(n_unknowns + 1);
+        let mut row_idx = Vec::new();
+        col_ptr.push(0);
+        for col in cols.iter_mut() {
+            col.sort_unstable();
+            col.dedup();
+            row_idx.extend_from_slice(col);
+            col_ptr.push(row_idx.len());
+        }
+        drop(cols);
+        let find = |ga: usize, gb: usize| -> usize {
+            let s = &row_idx[col_ptr[gb]..col_ptr[gb + 1]];
+            col_ptr[gb] + s.binary_search(&ga).expect("entry in pattern")
+        };
+        let mut pos = vec![NO_POS; n_el * nfull * nfull];
+        for e in 0..n_el {
+            let nr = if e % n_r == 0 { nred0 } else { nfull };
+            let t = &targets[e * nfull..e * nfull + nr];
+            for (a, ta) in t.iter().enumerate() {
+                if let Target::Unknown(ga) = *ta {
+                    for (b, tb) in t.iter().enumerate() {
+                        if let Target::Unknown(gb) = *tb {
+                            pos[e * nfull * nfull + a * nr + b] =
+                                find(ga as usize, gb as usize) as u32;
+                        }
+                    }
+                }
+            }
+        }
+        let mut rigid_rows: [Vec<usize>; 3] = Default::default();
+        let mut rigid_diag = [0; 3];
+        for (col, w) in col_ptr.windows(2).enumerate() {
+            for p in w[0]..w[1] {
+                let row = row_idx[p];
+                if (rigid_offset..rigid_offset + 3).contains(&row) {
+                    rigid_rows[row - rigid_offset].push(p);
+                    if col == row {
+                        rigid_diag[row - rigid_offset] = p;
+                    }
+                }
+            }
+        }
+        let nnz = row_idx.len();
+        let symbolic = {
+            let sym = SymbolicSparseColMatRef::new_checked(
+                n_unknowns, n_unknowns, &col_ptr, None, &row_idx,
+            );
+            factorize_symbolic_lu(sym, Default::default())
+                .map_err(|e| StokesError::Factor(format!("{e:?}")))?
+        };
+        let factor_buf = MemBuffer::new(
+            symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()),
+        );
+        let solve_buf = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(3, Par::Seq));
+
+        let n_nodes = mesh.n_nodes();
+        let mut s = StokesSolver {
+            k,
+            nq,
+            qx,
+            qw,
+            tab_v,
+            tab_p,
+            p_to_v,
+            p1_at_q,
+            x_o,
+            geom: vec![0.0; n_el * nq * nq * GEOM_STRIDE],
+            n_pang,
+            n_prad,
+            n_unknowns,
+            rigid_offset,
+            p_offset,
+            nfull,
+            nred0,
+            targets,
+            rigid_lever,
+            col_ptr,
+            row_idx,
+            values: vec![0.0; nnz],
+            rhs: vec![0.0; n_unknowns],
+            sol: vec![0.0; 3 * n_unknowns],
+            pos,
+            elem: vec![0.0; n_el * (nfull * nfull + nfull)],
+            ring0: vec![0.0; n_theta * (nred0 * nred0 + nred0)],
+            rigid_rows,
+            rigid_diag,
+            symbolic,
+            numeric: NumericLu::new(),
+            factor_buf,
+            solve_buf,
+            rigid: [RigidDof::Free; 3],
+            assembled_mask: None,
+            factored: false,
+            wall: WallVelocity::Rotation(0.0),
+            wall_values: vec![0.0; 2 * n_ang],
+            node_x: vec![0.0; n_nodes],
+            node_y: vec![0.0; n_nodes],
+            u_nodes: vec![0.0; 2 * n_nodes],
+            p_nodes: vec![0.0; n_pang * n_prad],
+            p_at_v: vec![0.0; n_nodes],
+            rigid_vel: [0.0; 3],
+            loads: ObjectLoads::default(),
+            p_shift: 0.0,
+            forcing_copy_beta: 0.0,
+            mesh,
+        };
+        s.set_position(x_o)?;
+        Ok(s)
+    }
+
+    /// The mesh.
+    pub fn mesh(&self) -> &Mesh {
+        &self.mesh
+    }
+
+    /// Object centre.
+    pub fn position(&self) -> Vec2 {
+        self.x_o
+    }
+
+    /// Gauss points per direction.
+    pub fn nq(&self) -> usize {
+        self.nq
+    }
+
+    /// Number of quadrature points in the mesh.
+    pub fn n_quadrature(&self) -> usize {
+        self.mesh.n_elements() * self.nq * self.nq
+    }
+
+    /// Number of unknowns of the linear system (interior velocity DOFs,
+    /// 3 rigid DOFs, pressure DOFs less the pinned one).
+    pub fn n_dofs(&self) -> usize {
+        self.n_unknowns
+    }
+
+    /// Nonzeros of the system matrix.
+    pub fn nnz(&self) -> usize {
+        self.row_idx.len()
+    }
+
+    /// Pressure node grid `(n_pang, n_prad)`; pressure node
+    /// `a_p * n_prad + r_p`.
+    pub fn pressure_grid(&self) -> (usize, usize) {
+        (self.n_pang, self.n_prad)
+    }
+
+    /// Move the object: recompute the exact geometry at the quadrature points
+    /// and the node positions (no allocation).
+    pub fn set_position(&mut self, x_o: Vec2) -> Result<()> {
+        self.mesh.check_fit(x_o)?;
+        self.x_o = x_o;
+        let nq = self.nq;
+        let nq2 = nq * nq;
+        let mesh = &self.mesh;
+        let (qx, qw) = (&self.qx, &self.qw);
+        self.geom
+            .par_chunks_mut(nq2 * GEOM_STRIDE)
+            .enumerate()
+            .for_each(|(e, g)| {
+                let (et, er) = (e / mesh.n_r, e % mesh.n_r);
+                for qj in 0..nq {
+                    let phi = mesh.angle(et, qx[qj]);
+                    let dir = [phi.cos(), phi.sin()];
+                    let hit = mesh.container.ray(x_o, dir);
+                    for qi in 0..nq {
+                        let mp = mesh.map_with_ray(x_o, er, qx[qi], dir, hit.t, hit.dt_dphi);
+                        let q = qj * nq + qi;
+                        geometry_record(
+                            &mut g[q * GEOM_STRIDE..(q + 1) * GEOM_STRIDE],
+                            mp.x,
+                            mp.jac,
+                            qw[qi] * qw[qj],
+                        );
+                    }
+                }
+            });
+        let (nx, ny) = (&mut self.node_x, &mut self.node_y);
+        self.mesh.node_positions_into(x_o, nx, ny);
+        self.update_wall_values();
+        self.factored = false;
+        Ok(())
+    }
+
+    fn update_wall_values(&mut self) {
+        let n_rad = self.mesh.n_rad();
+        match &self.wall {
+            WallVelocity::Rotation(om) => {
+                for a in 0..self.mesh.n_ang() {
+                    let g = a * n_rad + n_rad - 1;
+                    self.wall_values[2 * a] = -om * self.node_y[g];
+                    self.wall_values[2 * a + 1] = om * self.node_x[g];
+                }
+            }
+            WallVelocity::Nodal(v) => self.wall_values.copy_from_slice(v),
+        }
+    }
+
+    /// Set the wall velocity (applies at the next assembly).
+    pub fn set_wall_velocity(&mut self, w: WallVelocity) -> Result<()> {
+        if let WallVelocity::Nodal(v) = &w
+            && v.len() != 2 * self.mesh.n_ang()
+        {
+            return Err(StokesError::Length {
+                name: "wall velocity",
+                got: v.len(),
+                want: 2 * self.mesh.n_ang(),
+            });
+        }
+        self.wall = w;
+        self.update_wall_values();
+        Ok(())
+    }
+
+    /// Choose free or prescribed for each rigid DOF `(U_x, U_y, Omega)`.
+    /// Changing only prescribed values needs no re-assembly; changing which
+    /// DOFs are free does.
+    pub fn set_rigid(&mut self, dofs: [RigidDof; 3]) {
+        self.rigid = dofs;
+    }
+
+    /// Quadrature point positions, `[x, y]` per point (length
+    /// `2 n_quadrature`).
+    pub fn quadrature_points_into(&self, out: &mut [f64]) {
+        for (q, g) in self.geom.chunks(GEOM_STRIDE).enumerate() {
+            out[2 * q] = g[0];
+            out[2 * q + 1] = g[1];
+        }
+    }
+
+    /// Quadrature point positions (allocating).
+    pub fn quadrature_points(&self) -> Vec<f64> {
+        let mut v = vec![0.0; 2 * self.n_quadrature()];
+        self.quadrature_points_into(&mut v);
+        v
+    }
+
+    /// Quadrature weights times Jacobian determinants (area elements).
+    pub fn quadrature_weights(&self) -> Vec<f64> {
+        self.geom.chunks(GEOM_STRIDE).map(|g| g[6]).collect()
+    }
+
+    /// Assemble the system in place for the given forcing (no allocation).
+    pub fn assemble(&mut self, forcing: &Forcing<'_>) -> Result<()> {
+        let nqt = self.n_quadrature();
+        for (name, v, w) in [
+            ("S", forcing.s, 5),
+            ("sigma_f", forcing.sigma_f, 3),
+            ("body force", forcing.body, 2),
+        ] {
+            if let Some(v) = v
+                && v.len() != w * nqt
+            {
+                return Err(StokesError::Length {
+                    name,
+                    got: v.len(),
+                    want: w * nqt,
+                });
+            }
+        }
+        self.forcing_copy_beta = forcing.beta;
+        let nfull = self.nfull;
+        let nq2 = self.nq * self.nq;
+        let k = self.k;
+        let stride = nfull * nfull + nfull;
+        {
+            let geom = &self.geom;
+            let tv = &self.tab_v;
+            let tp = &self.tab_p;
+            self.elem
+                .par_chunks_mut(stride)
+                .enumerate()
+                .for_each(|(e, buf)| {
+                    let rng = e * nq2..(e + 1) * nq2;
+                    element_kernel(
+                        k,
+                        tv,
+                        tp,
+                        &geom[rng.start * GEOM_STRIDE..rng.end * GEOM_STRIDE],
+                        forcing.beta,
+                        forcing.s.map(|s| &s[rng.start * 5..rng.end * 5]),
+                        forcing.sigma_f.map(|s| &s[rng.start * 3..rng.end * 3]),
+                        forcing.body.map(|s| &s[rng.start * 2..rng.end * 2]),
+                        buf,
+                    );
+                });
+        }
+        // Ring-0 reduction to the rigid DOFs.
+        {
+            let nred0 = self.nred0;
+            let n_r = self.mesh.n_r;
+            let elem = &self.elem;
+            let lever = &self.rigid_lever;
+            self.ring0
+                .par_chunks_mut(nred0 * nred0 + nred0)
+                .enumerate()
+                .for_each(|(et, out)| {
+                    let e = et * n_r;
+                    reduce_ring0(
+                        k,
+                        &elem[e * stride..(e + 1) * stride],
+                        &lever[et * (k + 1)..(et + 1) * (k + 1)],
+                        out,
+                    );
+                });
+        }
+        // Sequential scatter.
+        self.values.fill(0.0);
+        self.rhs.fill(0.0);
+        let n_r = self.mesh.n_r;
+        for e in 0..self.mesh.n_elements() {
+            let (nr, kmat, f) = if e % n_r == 0 {
+                let et = e / n_r;
+                let s = self.nred0 * self.nred0 + self.nred0;
+                let b = &self.ring0[et * s..(et + 1) * s];
+                let n2 = self.nred0 * self.nred0;
+                (self.nred0, &b[..n2], &b[n2..])
+            } else {
+                let b = &self.elem[e * stride..(e + 1) * stride];
+                (nfull, &b[..nfull * nfull], &b[nfull * nfull..])
+            };
+            let t = &self.targets[e * nfull..e * nfull + nr];
+            let pos = &self.pos[e * nfull * nfull..e * nfull * nfull + nr * nr];
+            for a in 0..nr {
+                if let Target::Unknown(ga) = t[a] {
+                    let mut r = f[a];
+                    for b in 0..nr {
+                        let kab = kmat[a * nr + b];
+                        match t[b] {
+                            Target::Unknown(_) => self.values[pos[a * nr + b] as usize] += kab,
+                            Target::Wall(w) => r -= kab * self.wall_values[w as usize],
+                            Target::Fixed => {}
+                        }
+                    }
+                    self.rhs[ga as usize] += r;
+                }
+            }
+        }
+        // Prescribed rigid rows become identity rows.
+        for r in 0..3 {
+            if !self.rigid[r].is_free() {
+                for &p in &self.rigid_rows[r] {
+                    self.values[p] = 0.0;
+                }
+                self.values[self.rigid_diag[r]] = 1.0;
+            }
+        }
+        self.assembled_mask = Some(std::array::from_fn(|r| self.rigid[r].is_free()));
+        self.factored = false;
+        Ok(())
+    }
+
+    /// Numeric LU of the assembled matrix (symbolic analysis reused).
+    pub fn factor(&mut self) -> Result<()> {
+        if self.assembled_mask.is_none() {
+            return Err(StokesError::NotAssembled);
+        }
+        let sym = SymbolicSparseColMatRef::new_checked(
+            self.n_unknowns,
+            self.n_unknowns,
+            &self.col_ptr,
+            None,
+            &self.row_idx,
+        );
+        let mat = SparseColMatRef::new(sym, &self.values);
+        self.symbolic
+            .factorize_numeric_lu(
+                &mut self.numeric,
+                mat,
+                Par::Seq,
+                MemStack::new(&mut self.factor_buf),
+                Default::default(),
+            )
+            .map_err(|e| StokesError::Factor(format!("{e:?}")))?;
+        self.factored = true;
+        Ok(())
+    }
+
+    /// Solve with the current factorization and prescribed rigid values, then
+    /// post-process (nodal velocity, shifted pressure, loads).
+    pub fn solve(&mut self) -> Result<()> {
+        let mask: [bool; 3] = std::array::from_fn(|r| self.rigid[r].is_free());
+        if self.assembled_mask != Some(mask) {
+            return Err(StokesError::NotAssembled);
+        }
+        if !self.factored {
+            self.factor()?;
+        }
+        let n = self.n_unknowns;
+        self.sol[..n].copy_from_slice(&self.rhs);
+        for r in 0..3 {
+            if let RigidDof::Prescribed(v) = self.rigid[r] {
+                self.sol[self.rigid_offset + r] = v;
+            }
+        }
+        {
+            let lu = faer::sparse::linalg::lu::LuRef::new_unchecked(&self.symbolic, &self.numeric);
+            let rhs = MatMut::from_column_major_slice_mut(&mut self.sol[..n], n, 1);
+            lu.solve_in_place_with_conj(
+                Conj::No,
+                rhs,
+                Par::Seq,
+                MemStack::new(&mut self.solve_buf),
+            );
+        }
+        if self.sol[..n].iter().any(|v| !v.is_finite()) {
+            return Err(StokesError::NonFinite);
+        }
+        self.postprocess();
+        Ok(())
+    }
+
+    /// Assemble, factor and solve in one call.
+    pub fn assemble_and_solve(&mut self, forcing: &Forcing<'_>) -> Result<()> {
+        self.assemble(forcing)?;
+        self.factor()?;
+        self.solve()
+    }
+
+    /// Relative residual `|A x - b| / |b|` of the last solve (diagnostic).
+    pub fn relative_residual(&self) -> f64 {
+        let n = self.n_unknowns;
+        let mut r = self.rhs.clone();
+        for r_ in 0..3 {
+            if let RigidDof::Prescribed(v) = self.rigid[r_] {
+                r[self.rigid_offset + r_] = v;
+            }
+        }
+        let bn = r.iter().map(|v| v * v).sum::<f64>().sqrt();
+        for c in 0..n {
+            for p in self.col_ptr[c]..self.col_ptr[c + 1] {
+                r[self.row_idx[p]] -= self.values[p] * self.sol[c];
+            }
+        }
+        r.iter().map(|v| v * v).sum::<f64>().sqrt() / bn.max(f64::MIN_POSITIVE)
+    }
+
+    fn postprocess(&mut self) {
+        let n_ang = self.mesh.n_ang();
+        let n_rad = self.mesh.n_rad();
+        self.rigid_vel = std::array::from_fn(|r| self.sol[self.rigid_offset + r]);
+        let [ux, uy, om] = self.rigid_vel;
+        for a in 0..n_ang {
+            for r in 0..n_rad {
+                let g = a * n_rad + r;
+                let (vx, vy) = if r == 0 {
+                    let dx = self.node_x[g] - self.x_o[0];
+                    let dy = self.node_y[g] - self.x_o[1];
+                    (ux - om * dy, uy + om * dx)
+                } else if r == n_rad - 1 {
+                    (self.wall_values[2 * a], self.wall_values[2 * a + 1])
+                } else {
+                    let i = 2 * (a * (n_rad - 2) + r - 1);
+                    (self.sol[i], self.sol[i + 1])
+                };
+                self.u_nodes[2 * g] = vx;
+                self.u_nodes[2 * g + 1] = vy;
+            }
+        }
+        self.p_nodes[0] = 0.0;
+        for gp in 1..self.p_nodes.len() {
+            self.p_nodes[gp] = self.sol[self.p_offset + gp - 1];
+        }
+        // Loads from the weak-form residual, with the solver's pressure.
+        self.loads = self.compute_loads();
+        // Shift pressure to zero mean over the object surface (circle:
+        // ds = a dphi, so the mean is the angular average).
+        let k = self.k;
+        let nq = self.nq;
+        let mut acc = 0.0;
+        for et in 0..self.mesh.n_theta {
+            for q in 0..nq {
+                let mut p = 0.0;
+                for j in 0..k {
+                    let ap = (et * (k - 1) + j) % self.n_pang;
+                    p += self.p1_at_q[q * k + j] * self.p_nodes[ap * self.n_prad];
+                }
+                acc += self.qw[q] * p;
+            }
+        }
+        let mean = acc / (2.0 * self.mesh.n_theta as f64);
+        self.p_shift = mean;
+        for p in self.p_nodes.iter_mut() {
+            *p -= mean;
+        }
+        // Pressure at velocity nodes.
+        let n_r = self.mesh.n_r;
+        for e in 0..self.mesh.n_elements() {
+            let (et, er) = (e / n_r, e % n_r);
+            for jv in 0..=k {
+                for iv in 0..=k {
+                    let mut p = 0.0;
+                    for jp in 0..k {
+                        for ip in 0..k {
+                            let ap = (et * (k - 1) + jp) % self.n_pang;
+                            let rp = er * (k - 1) + ip;
+                            p += self.p_to_v[jv * k + jp]
+                                * self.p_to_v[iv * k + ip]
+                                * self.p_nodes[ap * self.n_prad + rp];
+                        }
+                    }
+                    self.p_at_v[self.mesh.global_node(e, iv, jv)] = p;
+                }
+            }
+        }
+    }
+
+    fn gather_element(&self, e: usize, ue: &mut [f64], pe: &mut [f64]) {
+        let k = self.k;
+        let n_r = self.mesh.n_r;
+        let (et, er) = (e / n_r, e % n_r);
+        for j in 0..=k {
+            for i in 0..=k {
+                let g = self.mesh.global_node(e, i, j);
+                let l = j * (k + 1) + i;
+                ue[2 * l] = self.u_nodes[2 * g];
+                ue[2 * l + 1] = self.u_nodes[2 * g + 1];
+            }
+        }
+        for j in 0..k {
+            for i in 0..k {
+                let ap = (et * (k - 1) + j) % self.n_pang;
+                let rp = er * (k - 1) + i;
+                pe[j * k + i] = self.p_nodes[ap * self.n_prad + rp];
+            }
+        }
+    }
+
+    fn compute_loads(&self) -> ObjectLoads {
+        // Forcing is needed for the active part: it was used at assembly and
+        // is recomputed here from the element right-hand sides: the active
+        // part of the rigid-mode residual is (beta S:E part) + (rhs part).
+        let k = self.k;
+        let k1 = k + 1;
+        let nbv = k1 * k1;
+        let nbp = k * k;
+        let nq2 = self.nq * self.nq;
+        let nfull = self.nfull;
+        let stride = nfull * nfull + nfull;
+        let mut loads = ObjectLoads::default();
+        let mut ue = [0.0; 2 * MAX_NB];
+        let mut pe = [0.0; MAX_NB];
+        for et in 0..self.mesh.n_theta {
+            let e = et * self.mesh.n_r;
+            self.gather_element(e, &mut ue, &mut pe);
+            let lever = &self.rigid_lever[et * k1..(et + 1) * k1];
+            let buf = &self.elem[e * stride..(e + 1) * stride];
+            let kmat = &buf[..nfull * nfull];
+            let f = &buf[nfull * nfull..];
+            // Viscous part: the 2E block is K_v = K - beta-part; we compute
+            // it directly at the quadrature points instead.
+            let geom = &self.geom[e * nq2 * GEOM_STRIDE..(e + 1) * nq2 * GEOM_STRIDE];
+            let mut visc = [0.0; 3];
+            let mut pres = [0.0; 3];
+            for q in 0..nq2 {
+                let g = &geom[q * GEOM_STRIDE..(q + 1) * GEOM_STRIDE];
+                let w = g[6];
+                let mut gu = [[0.0; 2]; 2];
+                let mut gv = [[[0.0; 2]; 2]; 3]; // grad of rigid modes
+                for l in 0..nbv {
+                    let dxi = self.tab_v.dxi[q * nbv + l];
+                    let deta = self.tab_v.deta[q * nbv + l];
+                    let gx = g[2] * dxi + g[4] * deta;
+                    let gy = g[3] * dxi + g[5] * deta;
+                    for c in 0..2 {
+                        gu[c][0] += ue[2 * l + c] * gx;
+                        gu[c][1] += ue[2 * l + c] * gy;
+                    }
+                    if l % k1 == 0 {
+                        let j = l / k1;
+                        // translation modes
+                        gv[0][0][0] += gx;
+                        gv[0][0][1] += gy;
+                        gv[1][1][0] += gx;
+                        gv[1][1][1] += gy;
+                        // rotation mode: values lever[j]
+                        for c in 0..2 {
+                            gv[2][c][0] += lever[j][c] * gx;
+                            gv[2][c][1] += lever[j][c] * gy;
+                        }
+                    }
+                }
+                let mut p = 0.0;
+                for m in 0..nbp {
+                    p += self.tab_p.val[q * nbp + m] * pe[m];
+                }
+                let eu = sym(gu);
+                for r in 0..3 {
+                    let ev = sym(gv[r]);
+                    let ee = eu[0][0] * ev[0][0] + eu[1][1] * ev[1][1] + 2.0 * eu[0][1] * ev[0][1];
+                    visc[r] -= w * 2.0 * ee;
+                    pres[r] += w * p * (gv[r][0][0] + gv[r][1][1]);
+                }
+            }
+            // Total rigid-mode residual from the element matrix and rhs:
+            // R = K u_e - f (velocity rows), tested with the rigid modes.
+            // Active part = -(R + visc_residual + pres_residual) split:
+            // R = -(visc + pres + active)  =>  active = -R - visc - pres.
+            let mut res = [0.0; 3];
+            for l in 0..k1 {
+                // object nodes: i = 0, local node l_obj = j*(k+1)
+                let lo = l * k1;
+                for c in 0..2 {
+                    let row = 2 * lo + c;
+                    let mut rr = -f[row];
+                    for b in 0..2 * nbv {
+                        rr += kmat[row * nfull + b] * ue[b];
+                    }
+                    for m in 0..nbp {
+                        rr += kmat[row * nfull + 2 * nbv + m] * pe[m];
+                    }
+                    let t = [
+                        if c == 0 { 1.0 } else { 0.0 },
+                        if c == 1 { 1.0 } else { 0.0 },
+                        lever[l][c],
+                    ];
+                    for r in 0..3 {
+                        res[r] += t[r] * rr;
+                    }
+                }
+            }
+            for r in 0..3 {
+                loads.viscous[r] += visc[r];
+                loads.pressure[r] += pres[r];
+                loads.active[r] += -res[r] - visc[r] - pres[r];
+            }
+        }
+        loads
+    }
+
+    /// Nodal velocities of the last solve, `[ux, uy]` per velocity node.
+    pub fn velocity(&self) -> &[f64] {
+        &self.u_nodes
+    }
+
+    /// Pressure at the pressure nodes (mean zero over the object surface).
+    pub fn pressure(&self) -> &[f64] {
+        &self.p_nodes
+    }
+
+    /// Pressure interpolated to the velocity nodes.
+    pub fn pressure_at_velocity_nodes(&self) -> &[f64] {
+        &self.p_at_v
+    }
+
+    /// The constant subtracted from the solver's (pinned) pressure.
+    pub fn pressure_shift(&self) -> f64 {
+        self.p_shift
+    }
+
+    /// Rigid velocities `(U_x, U_y, Omega)` of the last solve.
+    pub fn rigid_velocity(&self) -> [f64; 3] {
+        self.rigid_vel
+    }
+
+    /// Loads on the object from the weak-form residual of the rigid modes
+    /// (using the solver's pinned pressure, for which the parts of a free
+    /// DOF sum to zero to round-off). For a prescribed DOF the force needed to
+    /// hold it is minus the total.
+    pub fn loads(&self) -> ObjectLoads {
+        self.loads
+    }
+
+    /// Current node positions.
+    pub fn node_positions(&self) -> (&[f64], &[f64]) {
+        (&self.node_x, &self.node_y)
+    }
+
+    /// Velocity, pressure and velocity gradient of the last solve at the
+    /// quadrature points: `u` (2 per point), `p` (1), `grad` (4: `G11, G12,
+    /// G21, G22`, `G_ij = du_i/dx_j`). Any output may be omitted.
+    pub fn fields_at_quadrature(
+        &self,
+        mut u: Option<&mut [f64]>,
+        mut p: Option<&mut [f64]>,
+        mut grad: Option<&mut [f64]>,
+    ) {
+        let k = self.k;
+        let nbv = (k + 1) * (k + 1);
+        let nbp = k * k;
+        let nq2 = self.nq * self.nq;
+        let mut ue = [0.0; 2 * MAX_NB];
+        let mut pe = [0.0; MAX_NB];
+        for e in 0..self.mesh.n_elements() {
+            self.gather_element(e, &mut ue, &mut pe);
+            for q in 0..nq2 {
+                let gq = e * nq2 + q;
+                let g = &self.geom[gq * GEOM_STRIDE..(gq + 1) * GEOM_STRIDE];
+                let mut uu = [0.0; 2];
+                let mut gu = [0.0; 4];
+                for l in 0..nbv {
+                    let v = self.tab_v.val[q * nbv + l];
+                    let dxi = self.tab_v.dxi[q * nbv + l];
+                    let deta = self.tab_v.deta[q * nbv + l];
+                    let gx = g[2] * dxi + g[4] * deta;
+                    let gy = g[3] * dxi + g[5] * deta;
+                    for c in 0..2 {
+                        uu[c] += v * ue[2 * l + c];
+                        gu[2 * c] += gx * ue[2 * l + c];
+                        gu[2 * c + 1] += gy * ue[2 * l + c];
+                    }
+                }
+                if let Some(u) = u.as_deref_mut() {
+                    u[2 * gq..2 * gq + 2].copy_from_slice(&uu);
+                }
+                if let Some(grad) = grad.as_deref_mut() {
+                    grad[4 * gq..4 * gq + 4].copy_from_slice(&gu);
+                }
+                if let Some(p) = p.as_deref_mut() {
+                    let mut pp = 0.0;
+                    for m in 0..nbp {
+                        pp += self.tab_p.val[q * nbp + m] * pe[m];
+                    }
+                    p[gq] = pp;
+                }
+            }
+        }
+    }
+}
+
+fn sym(g: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
+    let o = 0.5 * (g[0][1] + g[1][0]);
+    [[g[0][0], o], [o, g[1][1]]]
+}
+
+/// Element kernel: full local matrix (row-major, `nfull x nfull`) and rhs
+/// into `buf`. Local DOFs: velocity `2 l + c`, then pressure `2 nbv + m`.
+#[allow(clippy::too_many_arguments)]
+fn element_kernel(
+    k: usize,
+    tv: &Tabulation,
+    tp: &Tabulation,
+    geom: &[f64],
+    beta: f64,
+    s: Option<&[f64]>,
+    sigma: Option<&[f64]>,
+    body: Option<&[f64]>,
+    buf: &mut [f64],
+) {
+    let nbv = (k + 1) * (k + 1);
+    let nbp = k * k;
+    let nv = 2 * nbv;
+    let nfull = nv + nbp;
+    let nq2 = tv.nq * tv.nq;
+    let (kmat, f) = buf.split_at_mut(nfull * nfull);
+    kmat.fill(0.0);
+    f.fill(0.0);
+    let mut gx = [0.0; MAX_NB];
+    let mut gy = [0.0; MAX_NB];
+    let mut db = [[0.0; 3]; 2 * MAX_NB];
+    for q in 0..nq2 {
+        let g = &geom[q * GEOM_STRIDE..(q + 1) * GEOM_STRIDE];
+        let w = g[6];
+        for l in 0..nbv {
+            let dxi = tv.dxi[q * nbv + l];
+            let deta = tv.deta[q * nbv + l];
+            gx[l] = g[2] * dxi + g[4] * deta;
+            gy[l] = g[3] * dxi + g[5] * deta;
+        }
+        // D = diag(2, 2, 1) + beta C in engineering-strain form.
+        let mut d = [[2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 1.0]];
+        if let Some(s) = s {
+            let s = &s[q * 5..q * 5 + 5];
+            let c = [[s[0], s[2], s[1]], [s[2], s[4], s[3]], [s[1], s[3], s[2]]];
+            for a in 0..3 {
+                for b in 0..3 {
+                    d[a][b] += beta * c[a][b];
+                }
+            }
+        }
+        for a in 0..3 {
+            for b in 0..3 {
+                d[a][b] *= w;
+            }
+        }
+        for m in 0..nbv {
+            let (x, y) = (gx[m], gy[m]);
+            db[2 * m] = [
+                d[0][0] * x + d[0][2] * y,
+                d[1][0] * x + d[1][2] * y,
+                d[2][0] * x + d[2][2] * y,
+            ];
+            db[2 * m + 1] = [
+                d[0][1] * y + d[0][2] * x,
+                d[1][1] * y + d[1][2] * x,
+                d[2][1] * y + d[2][2] * x,
+            ];
+        }
+        for l in 0..nbv {
+            let (x, y) = (gx[l], gy[l]);
+            let row0 = &mut kmat[(2 * l) * nfull..(2 * l) * nfull + nv];
+            for (b, dbb) in db[..nv].iter().enumerate() {
+                row0[b] += x * dbb[0] + y * dbb[2];
+            }
+            let row1 = &mut kmat[(2 * l + 1) * nfull..(2 * l + 1) * nfull + nv];
+            for (b, dbb) in db[..nv].iter().enumerate() {
+                row1[b] += y * dbb[1] + x * dbb[2];
+            }
+        }
+        // Pressure coupling: -int psi_m div v.
+        for m in 0..nbp {
+            let psi = w * tp.val[q * nbp + m];
+            let prow = (nv + m) * nfull;
+            for l in 0..nbv {
+                let bx = -psi * gx[l];
+                let by = -psi * gy[l];
+                kmat[prow + 2 * l] += bx;
+                kmat[prow + 2 * l + 1] += by;
+                kmat[(2 * l) * nfull + nv + m] += bx;
+                kmat[(2 * l + 1) * nfull + nv + m] += by;
+            }
+        }
+        if let Some(sg) = sigma {
+            let sg = &sg[q * 3..q * 3 + 3];
+            for l in 0..nbv {
+                f[2 * l] -= w * (sg[0] * gx[l] + sg[1] * gy[l]);
+                f[2 * l + 1] -= w * (sg[1] * gx[l] + sg[2] * gy[l]);
+            }
+        }
+        if let Some(bf) = body {
+            let bf = &bf[q * 2..q * 2 + 2];
+            for l in 0..nbv {
+                let v = w * tv.val[q * nbv + l];
+                f[2 * l] += v * bf[0];
+                f[2 * l + 1] += v * bf[1];
+            }
+        }
+    }
+}
+
+/// Reduce a ring-0 element's full system to the layout of its targets:
+/// object velocity DOFs (local nodes with `i = 0`) replaced by the rigid
+/// DOFs at the end.
+fn reduce_ring0(k: usize, full: &[f64], lever: &[[f64; 2]], out: &mut [f64]) {
+    let k1 = k + 1;
+    let nbv = k1 * k1;
+    let nbp = k * k;
+    let nfull = 2 * nbv + nbp;
+    let nred = nfull - 2 * k1 + 3;
+    let (km, f) = full.split_at(nfull * nfull);
+    let (ko, fo) = out.split_at_mut(nred * nred);
+    // kept full indices in order
+    let mut keep = [0usize; 2 * MAX_NB + MAX_NB];
+    let mut nk = 0;
+    for l in 0..nbv {
+        if l % k1 != 0 {
+            keep[nk] = 2 * l;
+            keep[nk + 1] = 2 * l + 1;
+            nk += 2;
+        }
+    }
+    for m in 0..nbp {
+        keep[nk] = 2 * nbv + m;
+        nk += 1;
+    }
+    debug_assert_eq!(nk + 3, nred);
+    // object DOFs with their rigid coefficients
+    let tcoef = |j: usize, c: usize| -> [f64; 3] {
+        [
+            if c == 0 { 1.0 } else { 0.0 },
+            if c == 1 { 1.0 } else { 0.0 },
+            lever[j][c],
+        ]
+    };
+    // K T for the rigid columns, for every full row.
+    // kt[row][r] = sum_o K[row][o] T[o][r]
+    let mut kt = [[0.0; 3]; 2 * MAX_NB + MAX_NB];
+    for (row, ktr) in kt.iter_mut().enumerate().take(nfull) {
+        let mut acc = [0.0; 3];
+        for j in 0..k1 {
+            for c in 0..2 {
+                let o = 2 * (j * k1) + c;
+                let v = km[row * nfull + o];
+                let t = tcoef(j, c);
+                for r in 0..3 {
+                    acc[r] += v * t[r];
+                }
+            }
+        }
+        *ktr = acc;
+    }
+    for a in 0..nk {
+        let ra = keep[a];
+        for b in 0..nk {
+            ko[a * nred + b] = km[ra * nfull + keep[b]];
+        }
+        for r in 0..3 {
+            ko[a * nred + nk + r] = kt[ra][r];
+        }
+        fo[a] = f[ra];
+    }
+    // rigid rows: T^T K
+    for r in 0..3 {
+        let mut fr = 0.0;
+        let mut rowacc = [0.0; 2 * MAX_NB + MAX_NB];
+        let mut rr = [0.0; 3];
+        for j in 0..k1 {
+            for c in 0..2 {
+                let o = 2 * (j * k1) + c;
+                let t = tcoef(j, c)[r];
+                if t == 0.0 {
+                    continue;
+                }
+                for (b, &kb) in keep[..nk].iter().enumerate() {
+                    rowacc[b] += t * km[o * nfull + kb];
+                }
+                for s in 0..3 {
+                    rr[s] += t * kt[o][s];
+                }
+                fr += t * f[o];
+            }
+        }
+        ko[(nk + r) * nred..(nk + r) * nred + nk].copy_from_slice(&rowacc[..nk]);
+        for s in 0..3 {
+            ko[(nk + r) * nred + nk + s] = rr[s];
+        }
+        fo[nk + r] = fr;
+    }
+}

@@ -1,0 +1,152 @@
+//! The O-grid: numbering, exact map, mesh velocity, positive Jacobians.
+
+use activenem_sim::fem::gauss_legendre;
+use activenem_sim::geometry::Container;
+use activenem_sim::mesh::{Mesh, graded_edges};
+use std::f64::consts::PI;
+
+#[test]
+fn numbering_contract() {
+    let m = Mesh::new(Container::PAPER_CIRCLE, 1.0, 3, 8, 4, 2.0).unwrap();
+    assert_eq!(m.n_ang(), 24);
+    assert_eq!(m.n_rad(), 13);
+    let conn = m.element_connectivity();
+    assert_eq!(conn.len(), 32 * 16);
+    // element e_theta = 2, e_r = 1, local (i, j) = (1, 2) -> a = 8, r = 4
+    let e = 2 * 4 + 1;
+    assert_eq!(conn[e * 16 + 2 * 4 + 1], (8 * 13 + 4) as u32);
+    // periodic: last angular element wraps to a = 0
+    let e = 7 * 4;
+    assert_eq!(conn[e * 16 + 3 * 4], 0);
+    let obj = m.object_loop();
+    let wall = m.wall_loop();
+    let (x, y) = m.node_positions([0.3, -0.2]);
+    for (a, (&o, &w)) in obj.iter().zip(&wall).enumerate() {
+        let phi = (y[o as usize] + 0.2)
+            .atan2(x[o as usize] - 0.3)
+            .rem_euclid(2.0 * PI);
+        let want = m.node_angle(a);
+        assert!((phi - want).abs() < 1e-12 || (phi - want).abs() > 2.0 * PI - 1e-12);
+        assert!(((x[o as usize] - 0.3).hypot(y[o as usize] + 0.2) - 1.0).abs() < 1e-14);
+        assert!(
+            Container::PAPER_CIRCLE
+                .signed_distance([x[w as usize], y[w as usize]])
+                .abs()
+                < 1e-14
+        );
+    }
+    assert_eq!(m.node_angle(0), 0.0);
+    // each node's position agrees with the element map at GLL points
+    let gll = m.gll.clone();
+    for e in [0, 5, 31] {
+        for j in 0..=3 {
+            for i in 0..=3 {
+                let g = conn[e * 16 + j * 4 + i] as usize;
+                let mp = m.map([0.3, -0.2], e, gll[i], gll[j]);
+                assert!((mp.x[0] - x[g]).abs() < 1e-13 && (mp.x[1] - y[g]).abs() < 1e-13);
+            }
+        }
+    }
+}
+
+#[test]
+fn grading_ratio() {
+    for (n, g) in [(1, 3.0), (4, 3.0), (5, 4.0), (8, 2.5)] {
+        let e = graded_edges(n, g);
+        assert_eq!(e.len(), n + 1);
+        assert_eq!((e[0], e[n]), (0.0, 1.0));
+        let h: Vec<f64> = e.windows(2).map(|w| w[1] - w[0]).collect();
+        let (mx, mn) = h
+            .iter()
+            .fold((0.0f64, 1.0f64), |(a, b), &v| (a.max(v), b.min(v)));
+        if n > 2 {
+            assert!((mx / mn - g).abs() < 1e-12, "{n} {g} {}", mx / mn);
+        }
+        for i in 0..n {
+            assert!((h[i] - h[n - 1 - i]).abs() < 1e-14);
+        }
+    }
+}
+
+#[test]
+fn mesh_velocity_matches_finite_differences() {
+    for c in [
+        Container::PAPER_CIRCLE,
+        Container::PAPER_ELLIPSE,
+        Container::PAPER_SQUARE,
+    ] {
+        let m = Mesh::new(c, 1.0, 4, 12, 3, 2.0).unwrap();
+        let x_o = [0.4, 0.3];
+        let u = [0.7, -1.3];
+        let (vx, vy) = m.node_velocities(x_o, u);
+        let h = 1e-6;
+        let (xp, yp) = m.node_positions([x_o[0] + h * u[0], x_o[1] + h * u[1]]);
+        let (xm, ym) = m.node_positions([x_o[0] - h * u[0], x_o[1] - h * u[1]]);
+        for g in 0..m.n_nodes() {
+            let fx = (xp[g] - xm[g]) / (2.0 * h);
+            let fy = (yp[g] - ym[g]) / (2.0 * h);
+            assert!(
+                (fx - vx[g]).abs() < 1e-7 && (fy - vy[g]).abs() < 1e-7,
+                "{c:?} {g}"
+            );
+        }
+    }
+}
+
+#[test]
+fn exact_jacobian_matches_finite_differences() {
+    let m = Mesh::new(Container::PAPER_SQUARE, 1.0, 3, 10, 3, 2.0).unwrap();
+    let x_o = [0.5, 0.4];
+    let h = 1e-6;
+    for e in 0..m.n_elements() {
+        let (xi, eta) = (0.3, -0.45);
+        let mp = m.map(x_o, e, xi, eta);
+        let a = m.map(x_o, e, xi + h, eta).x;
+        let b = m.map(x_o, e, xi - h, eta).x;
+        let c = m.map(x_o, e, xi, eta + h).x;
+        let d = m.map(x_o, e, xi, eta - h).x;
+        for r in 0..2 {
+            assert!(((a[r] - b[r]) / (2.0 * h) - mp.jac[r][0]).abs() < 1e-7);
+            assert!(((c[r] - d[r]) / (2.0 * h) - mp.jac[r][1]).abs() < 1e-7);
+        }
+    }
+}
+
+#[test]
+fn jacobians_positive_down_to_gap_001() {
+    let (q, _) = gauss_legendre(6);
+    let mut pts = q.clone();
+    pts.extend_from_slice(&[-1.0, 1.0]);
+    for c in [
+        Container::PAPER_CIRCLE,
+        Container::PAPER_ELLIPSE,
+        Container::PAPER_SQUARE,
+    ] {
+        let m = Mesh::new(c, 1.0, 4, 24, 4, 3.0).unwrap();
+        let mut count = 0;
+        for i in 0..24 {
+            let dir = 2.0 * PI * i as f64 / 24.0 + 0.05;
+            let e = [dir.cos(), dir.sin()];
+            // walk out along the direction to gap 0.01
+            for frac in [0.0, 0.3, 0.6, 0.9, 1.0] {
+                // find the largest t with gap >= 0.01 by bisection
+                let (mut lo, mut hi) = (0.0, 3.0);
+                for _ in 0..60 {
+                    let mid = 0.5 * (lo + hi);
+                    if c.gap([mid * e[0], mid * e[1]], 1.0) >= 0.01 {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                let t = frac * lo;
+                let x_o = [t * e[0], t * e[1]];
+                assert!(c.gap(x_o, 1.0) >= 0.01 - 1e-12);
+                let j = m.min_jacobian(x_o, &pts);
+                assert!(j > 0.0, "{c:?} at {x_o:?}: min det J = {j}");
+                count += 1;
+            }
+        }
+        assert_eq!(count, 120);
+    }
+}
