@@ -2,3 +2,6 @@
 //! closure, the Stokes solve with a rigid object, and the D time stepping.
 //!
 //! Numerical kernels here never touch files or the command line.
+
+pub mod closure;
+pub use closure::homogeneous;
