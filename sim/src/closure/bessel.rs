@@ -8,7 +8,8 @@
 //!   series (all terms positive, so no cancellation, for `x <= 25`) and, above,
 //!   the large-argument series of `g` in `1/b` obtained from the Riccati
 //!   equation `r' = 1 - r/b - r^2` of `r = I1/I0` (exact rational coefficients,
-//!   see `gen_tables.py`). Accurate to a few ulps, but slow (up to ~70 terms).
+//!   see `gen_tables.py`). Relative error up to ~5e-14 (`I0 - I1` cancels
+//!   by a factor `~2b` below `b = 25`), and slow (up to ~70 terms).
 //! * [`g_table`]: the hot path: 96 pieces of degree-10 polynomials (8 per
 //!   octave of `b` over `[2^-5, 2^7)`), Chebyshev interpolants of `g` computed
 //!   at 50 digits by `gen_tables.py`; worst relative error `2.0e-16` against

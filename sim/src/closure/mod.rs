@@ -89,13 +89,25 @@
 //! `lam1 = 0`. What fails is explicit time stepping: the quadratic relaxation
 //! rate `4 zeta s lam2` is larger than Bingham's, so one forward-Euler step of
 //! the homogeneous problem from `lam1 = 1/4` with `zeta = 8`, `dt = 0.1`
-//! overshoots to `lam1 = -0.05` (Bingham: `0.079`). The quadratic closure's
-//! own isotropic-nematic threshold is `zeta = 2 d_R`, not `4 d_R`, and its
-//! ordered state is too ordered. In every such case the next closure call
+//! overshoots to `lam1 = -0.048` (Bingham: `0.080`). The quadratic closure's
+//! own isotropic-nematic threshold is `zeta = 2 d_R`, not `4 d_R`, and near
+//! the threshold its ordered state is too ordered (`zeta = 0.1`:
+//! `lam1* = 0.113` against Bingham's `0.205`; at `zeta = 8` they agree to 0.3%). In every such case the next closure call
 //! returns [`ClosureError::NegativeLam1`] (beyond a `1e-13` rounding
 //! tolerance, within which `lam1` is clamped to 0): the caller must stop or
 //! shorten the step; nothing produces NaN. Tests: `quadratic_*` in
 //! `tests/closure_alternatives.rs`.
+//!
+//! **Explicit stages near perfect alignment (any closure).** The rods'
+//! manifold `lam1 = 0` is the circle `|D - I/2| = 1/2` in `(D11, D12)`; an
+//! explicit stage moves along a straight line and leaves the circle by about
+//! `(dt |dD/dt|)^2`. In simple shear (`g = 0.8`, RK4, `dt = 1e-3`, from
+//! `lam1 = 1e-9`) a stage reaches `lam1 = -1.2e-7`, and the default 1e-13
+//! tolerance turns that into [`ClosureError::NegativeLam1`]. A caller that
+//! integrates near-perfect rods sets [`BinghamParams::lam1_tol`] above that
+//! excursion (the clamped closure is then `S = pppp`); with `1e-6` the run
+//! follows Jeffery's `cot phi = cot phi0 + g t` to `1e-7` (test
+//! `rod_in_shear_follows_jeffery`).
 
 mod error;
 #[allow(dead_code)]
