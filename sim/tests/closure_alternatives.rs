@@ -164,7 +164,7 @@ fn bench_table_and_cli_helpers() {
     for r in &rows {
         assert!(r.ns_cold > 0.0 && r.ns_warm > 0.0 && r.max_abs_err.is_finite());
         match r.closure {
-            "bingham" | "bingham-bessel" => {
+            "bingham" | "bingham-bessel" | "bingham-halley" => {
                 assert!(r.max_abs_err < 1e-14, "{r:?}");
                 assert!(r.max_rel_err_small < 1e-9, "{r:?}");
                 assert!(r.iters_warm <= 3.0);
@@ -183,4 +183,28 @@ fn bench_table_and_cli_helpers() {
         assert!(e.b > 0.0 && e.b.is_finite());
     }
     assert!(evaluate_one(ClosureKind::Bingham, f64::NAN, 0.0).is_err());
+}
+
+/// Prints the full speed/accuracy table: `cargo test --release -p
+/// activenem-sim --test closure_alternatives -- --ignored --nocapture`.
+#[test]
+#[ignore = "timing; run explicitly"]
+fn print_bench_table() {
+    let rows = activenem_sim::closure::bench::bench_table();
+    eprintln!(
+        "{:<16} {:>9} {:>9} {:>7} {:>7} {:>11} {:>11}",
+        "closure", "ns cold", "ns warm", "it cold", "it warm", "max abs", "rel small"
+    );
+    for r in rows {
+        eprintln!(
+            "{:<16} {:>9.1} {:>9.1} {:>7.2} {:>7.2} {:>11.2e} {:>11.2e}",
+            r.closure,
+            r.ns_cold,
+            r.ns_warm,
+            r.iters_cold,
+            r.iters_warm,
+            r.max_abs_err,
+            r.max_rel_err_small
+        );
+    }
 }

@@ -39,7 +39,7 @@ pub struct BenchRow {
 pub struct BenchParams {
     /// Number of `D`s in the workload.
     pub points: usize,
-    /// Minimum wall time of each timing.
+    /// Wall time of each timing (ten runs of a tenth of it; the fastest counts).
     pub min_time: Duration,
 }
 
@@ -47,7 +47,7 @@ impl Default for BenchParams {
     fn default() -> Self {
         Self {
             points: 2048,
-            min_time: Duration::from_millis(100),
+            min_time: Duration::from_millis(200),
         }
     }
 }
@@ -77,19 +77,31 @@ pub fn d_of(lam1: f64, theta: f64) -> (f64, f64) {
     (0.5 + 0.5 * s * c2, 0.5 * s * s2)
 }
 
+/// Nanoseconds per evaluation: calibrates a repetition count filling a tenth
+/// of `min_time`, then takes the fastest of ten such runs (robust against
+/// other load on the machine).
 fn time_per_eval<F: FnMut() -> f64>(mut f: F, evals: usize, min_time: Duration) -> f64 {
+    let slice = min_time / 10;
     let mut reps = 1u64;
     loop {
         let t0 = Instant::now();
         for _ in 0..reps {
             black_box(f());
         }
-        let el = t0.elapsed();
-        if el >= min_time || reps > (1 << 40) {
-            return el.as_secs_f64() * 1e9 / (reps as f64 * evals as f64);
+        if t0.elapsed() >= slice || reps > (1 << 40) {
+            break;
         }
         reps *= 2;
     }
+    let mut best = f64::INFINITY;
+    for _ in 0..10 {
+        let t0 = Instant::now();
+        for _ in 0..reps {
+            black_box(f());
+        }
+        best = best.min(t0.elapsed().as_secs_f64());
+    }
+    best * 1e9 / (reps as f64 * evals as f64)
 }
 
 /// [`bench_table_with`] at the default settings.
@@ -139,7 +151,7 @@ pub fn bench_table_with(params: &BenchParams) -> Vec<BenchRow> {
             for i in 0..d11.len() {
                 let mc = kind.eval(d11[i], d12[i], cold[i]);
                 let mw = kind.eval(d11[i], d12[i], warm[i]);
-                let r = if *kind == ClosureKind::Bingham {
+                let r = if matches!(kind, ClosureKind::Bingham | ClosureKind::BinghamHalley) {
                     reference.eval(d11[i], d12[i], f64::NAN)
                 } else {
                     exact.eval(d11[i], d12[i], f64::NAN)

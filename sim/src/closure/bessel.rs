@@ -104,12 +104,38 @@ pub fn i2e(x: f64) -> f64 {
     i012e(x)[2]
 }
 
+/// Estrin evaluation of `sum c[k] x^k` for a fixed-size coefficient array:
+/// pairs `c[2i] + c[2i+1] x`, then pairs of those with `x^2`, and so on. The
+/// same value as Horner to rounding, with a dependency chain of
+/// `~log2(N)` multiply-adds instead of `N` (the target has no FMA). Fully
+/// unrolled by the compiler for constant `N`.
+#[inline(always)]
+pub(crate) fn estrin<const N: usize>(c: &[f64; N], x: f64) -> f64 {
+    let mut buf = *c;
+    let mut n = N;
+    let mut xp = x;
+    while n > 1 {
+        let half = n / 2;
+        for i in 0..half {
+            buf[i] = buf[2 * i] + buf[2 * i + 1] * xp;
+        }
+        if n % 2 == 1 {
+            buf[half] = buf[n - 1];
+            n = half + 1;
+        } else {
+            n = half;
+        }
+        xp *= xp;
+    }
+    buf[0]
+}
+
 /// Horner evaluation of `sum c[k] x^k`.
 #[inline(always)]
 pub(crate) fn horner(c: &[f64], x: f64) -> f64 {
     let mut acc = 0.0_f64;
     for &v in c.iter().rev() {
-        acc = acc.mul_add(x, v);
+        acc = acc * x + v;
     }
     acc
 }
@@ -137,20 +163,37 @@ pub fn g_bessel(b: f64) -> (f64, f64) {
 ///
 /// `b` must lie in `[TABLE_B_MIN, TABLE_B_MAX]` (callers clamp); outside, the
 /// nearest piece is extrapolated (never out of bounds). Worst relative error
-/// of `g` is `2.0e-16`; of `dg/db`, about `1e-14`.
+/// of `g` is `2.0e-16`. The polynomial is evaluated by Estrin's scheme (short
+/// dependency chains: the target has no FMA), and `dg/db` comes from the
+/// Riccati equation, `-(g (2 - g) - (1 - g)/b)`, whose `1/b` is computed
+/// while the polynomial is (relative error about `b` ulps, harmless in Newton).
 #[inline(always)]
 pub fn g_table(b: f64) -> (f64, f64) {
+    let inv_b = 1.0 / b;
+    let g = g_table_value(b);
+    (g, -(g * (2.0 - g) - (1.0 - g) * inv_b))
+}
+
+/// `g(b)` alone from the table (see [`g_table`]).
+#[inline(always)]
+pub fn g_table_value(b: f64) -> f64 {
     let bits = b.to_bits();
     let expo = ((bits >> 52) & 0x7ff) as i32 - 1023;
     let oct = (expo.clamp(TAB_OCT_LO, TAB_OCT_HI - 1) - TAB_OCT_LO) as usize;
     let sub = ((bits >> 49) & 7) as usize;
     let row = &TAB[(oct * 8 + sub).min(TAB.len() - 1)];
     let t = (b - row[0]) * row[1];
-    let mut p = row[12];
-    let mut dp = 0.0_f64;
-    for &c in row[2..12].iter().rev() {
-        dp = dp.mul_add(t, p);
-        p = p.mul_add(t, c);
-    }
-    (p, dp * row[1])
+    let c = &row[2..13];
+    let t2 = t * t;
+    let t4 = t2 * t2;
+    let t8 = t4 * t4;
+    let p01 = c[0] + c[1] * t;
+    let p23 = c[2] + c[3] * t;
+    let p45 = c[4] + c[5] * t;
+    let p67 = c[6] + c[7] * t;
+    let p89 = c[8] + c[9] * t;
+    let p0_3 = p01 + p23 * t2;
+    let p4_7 = p45 + p67 * t2;
+    let p8_10 = p89 + c[10] * t2;
+    (p0_3 + p4_7 * t4) + p8_10 * t8
 }

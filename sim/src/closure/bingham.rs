@@ -28,7 +28,7 @@
 //! the branches agree to rounding there.
 
 use super::ClosureError;
-use super::bessel::{TABLE_B_MAX, TABLE_B_MIN, g_bessel, g_table, horner};
+use super::bessel::{TABLE_B_MAX, TABLE_B_MIN, estrin, g_bessel, g_table};
 use super::tables::{ALIGN_B, ALIGN_P, ISO_Q};
 
 /// Below this `lam1` the alignment series is used (`b(LAM1_ALIGN) = 125.25`).
@@ -46,6 +46,19 @@ pub enum RatioMethod {
     Bessel,
 }
 
+/// The root finder for `b` on the middle branch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Solver {
+    /// Newton's method (quadratic convergence; 3 iterations from a one-step-old
+    /// warm start).
+    #[default]
+    Newton,
+    /// Halley's method: Newton with the second derivative from the Riccati
+    /// equation (cubic convergence; 2 iterations from a warm start, same cost
+    /// per iteration).
+    Halley,
+}
+
 /// Parameters of the Bingham solve.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BinghamParams {
@@ -60,6 +73,8 @@ pub struct BinghamParams {
     pub lam1_tol: f64,
     /// Evaluation of `g(b)`.
     pub ratio: RatioMethod,
+    /// Root finder.
+    pub solver: Solver,
 }
 
 impl Default for BinghamParams {
@@ -69,6 +84,7 @@ impl Default for BinghamParams {
             step_tol: 1e-8,
             lam1_tol: 1e-13,
             ratio: RatioMethod::Table,
+            solver: Solver::Newton,
         }
     }
 }
@@ -142,8 +158,26 @@ pub fn solve_b(lam1: f64, b_warm: f64, p: &BinghamParams) -> Result<(f64, u32), 
             RatioMethod::Table => g_table(b),
             RatioMethod::Bessel => g_bessel(b),
         };
-        let bn = (b - (g - target) / dg).clamp(TABLE_B_MIN, TABLE_B_MAX);
-        if (bn - b).abs() <= p.step_tol * bn {
+        let f = g - target;
+        let step = match p.solver {
+            Solver::Newton => f / dg,
+            Solver::Halley => {
+                // g'' = -r'' with r' = -g', r = 1 - g:
+                // r'' = -r'/b + r/b^2 - 2 r r'
+                let r = 1.0 - g;
+                let rp = -dg;
+                let ib = 1.0 / b;
+                let d2g = rp * ib - r * ib * ib + 2.0 * r * rp;
+                2.0 * f * dg / (2.0 * dg * dg - f * d2g)
+            }
+        };
+        let bn = (b - step).clamp(TABLE_B_MIN, TABLE_B_MAX);
+        let tol = match p.solver {
+            Solver::Newton => p.step_tol,
+            // cubic convergence: a step of 2e-6 leaves ~1e-17
+            Solver::Halley => p.step_tol.max(2e-6),
+        };
+        if (bn - b).abs() <= tol * bn {
             return Ok((bn, it));
         }
         b = bn;
@@ -164,8 +198,8 @@ pub fn eigen(lam1: f64, b_warm: f64, p: &BinghamParams) -> Result<EigenMoment, C
     let lam2 = 1.0 - lam1;
     let s = 1.0 - 2.0 * lam1;
     if lam1 < LAM1_ALIGN {
-        let b = 0.25 / lam1 + horner(&ALIGN_B, lam1);
-        let bb = lam1 * lam1 * horner(&ALIGN_P, lam1);
+        let b = 0.25 / lam1 + estrin(&ALIGN_B, lam1);
+        let bb = lam1 * lam1 * estrin(&ALIGN_P, lam1);
         let c = lam1 - bb;
         return Ok(EigenMoment {
             lam1,
@@ -177,7 +211,7 @@ pub fn eigen(lam1: f64, b_warm: f64, p: &BinghamParams) -> Result<EigenMoment, C
         });
     }
     if s < S_ISO {
-        let q = horner(&ISO_Q, s * s);
+        let q = estrin(&ISO_Q, s * s);
         let c = 0.125 / q;
         return Ok(EigenMoment {
             lam1,

@@ -118,10 +118,10 @@ pub mod bessel;
 pub mod bingham;
 pub mod homogeneous;
 
-pub use bingham::{BinghamParams, EigenMoment, RatioMethod};
+pub use bingham::{BinghamParams, EigenMoment, RatioMethod, Solver};
 pub use error::ClosureError;
 
-use bessel::horner;
+use bessel::estrin;
 use tables::{FIT_H6, FIT_H6_ERR, FIT_H12, FIT_H12_ERR};
 
 /// A symmetric 2x2 tensor `(xx, xy; xy, yy)`.
@@ -285,6 +285,23 @@ pub struct Rotation {
     pub cos2: f64,
 }
 
+/// Veltkamp split of `a` into two 26-bit halves.
+#[inline(always)]
+fn split(a: f64) -> (f64, f64) {
+    let c = 134_217_729.0 * a; // 2^27 + 1
+    let hi = c - (c - a);
+    (hi, a - hi)
+}
+
+/// Dekker's error-free product: `a b = p + e` exactly (barring overflow).
+#[inline(always)]
+fn two_prod(a: f64, b: f64) -> (f64, f64) {
+    let p = a * b;
+    let (ah, al) = split(a);
+    let (bh, bl) = split(b);
+    (p, ((ah * bh - p) + ah * bl + al * bh) + al * bl)
+}
+
 /// `lam1` (unclamped, may be slightly negative from rounding) and the
 /// eigenframe rotation of `D = (d11, d12; d12, 1 - d11)`.
 #[inline]
@@ -294,28 +311,39 @@ pub fn lab_frame(d11: f64, d12: f64) -> Result<(f64, Rotation), ClosureError> {
     }
     let d22 = 1.0 - d11;
     let dm = d11 - d22;
-    let q = dm.mul_add(dm, 4.0 * d12 * d12);
+    let q = dm * dm + 4.0 * d12 * d12;
     let sr = q.sqrt();
-    let lam2 = 0.5 + 0.5 * sr;
-    // det D = d11 d22 - d12^2 with d12^2 split exactly into p + pe
-    let p = d12 * d12;
-    let pe = d12.mul_add(d12, -p);
-    let det = d11.mul_add(d22, -p) - pe;
-    let lam1 = det / lam2;
-    let (cos2, sin2) = if sr > 0.0 {
-        let inv = 1.0 / sr;
-        (dm * inv, 2.0 * d12 * inv)
+    // det D = d11 d22 - d12^2 from error-free products (Dekker; no FMA needed),
+    // so lam1 keeps its relative accuracy however small it is
+    let (p1, e1) = two_prod(d11, d22);
+    let (p2, e2) = two_prod(d12, d12);
+    let det = (p1 - p2) + (e1 - e2);
+    // lam1 = det / lam2, lam2 = (1 + sr)/2
+    let lam1 = 2.0 * det / (1.0 + sr);
+    if sr == 0.0 {
+        return Ok((
+            lam1,
+            Rotation {
+                cc: 1.0,
+                ss: 0.0,
+                cs: 0.0,
+                cos2: 1.0,
+            },
+        ));
+    }
+    // Half angles without cancellation and with one division:
+    // with w = sr + |dm|, the smaller of cos^2, sin^2 is 2 d12^2 / (sr w),
+    // cos 2theta = dm / sr = dm w / (sr w), cos sin = d12 / sr.
+    let w = sr + dm.abs();
+    let inv = 1.0 / (sr * w);
+    let small = 2.0 * d12 * d12 * inv;
+    let (cc, ss) = if dm >= 0.0 {
+        (1.0 - small, small)
     } else {
-        (1.0, 0.0)
+        (small, 1.0 - small)
     };
-    let cs = 0.5 * sin2;
-    let (cc, ss) = if cos2 >= 0.0 {
-        let ss = sin2 * sin2 / (2.0 * (1.0 + cos2));
-        (1.0 - ss, ss)
-    } else {
-        let cc = sin2 * sin2 / (2.0 * (1.0 - cos2));
-        (cc, 1.0 - cc)
-    };
+    let cos2 = dm * w * inv;
+    let cs = d12 * w * inv;
     Ok((lam1, Rotation { cc, ss, cs, cos2 }))
 }
 
@@ -407,9 +435,10 @@ impl Bingham {
 
 impl Closure for Bingham {
     fn name(&self) -> &'static str {
-        match self.params.ratio {
-            RatioMethod::Table => "bingham",
-            RatioMethod::Bessel => "bingham-bessel",
+        match (self.params.ratio, self.params.solver) {
+            (RatioMethod::Table, Solver::Newton) => "bingham",
+            (RatioMethod::Table, Solver::Halley) => "bingham-halley",
+            (RatioMethod::Bessel, _) => "bingham-bessel",
         }
     }
 
@@ -529,11 +558,11 @@ impl Fitted {
     pub fn eigen(&self, lam1: f64) -> Result<EigenMoment, ClosureError> {
         let lam1 = bingham::check_lam1(lam1, self.lam1_tol)?;
         let lam2 = 1.0 - lam1;
-        let coef: &[f64] = match self.degree {
-            FitDegree::D6 => &FIT_H6,
-            FitDegree::D12 => &FIT_H12,
+        let t = 4.0 * lam1 - 1.0;
+        let h = match self.degree {
+            FitDegree::D6 => estrin(&FIT_H6, t),
+            FitDegree::D12 => estrin(&FIT_H12, t),
         };
-        let h = horner(coef, 4.0 * lam1 - 1.0);
         let c = lam1 * lam2 * h;
         let s = 1.0 - 2.0 * lam1;
         Ok(EigenMoment {
@@ -573,6 +602,8 @@ pub enum ClosureKind {
     /// [`Bingham`] with the tabulated ratio (the production closure).
     #[default]
     Bingham,
+    /// [`Bingham`] with Halley's method on the tabulated ratio.
+    BinghamHalley,
     /// [`Bingham`] with Newton on the scaled Bessel series (reference).
     BinghamBessel,
     /// [`Quadratic`].
@@ -584,9 +615,10 @@ pub enum ClosureKind {
 }
 
 impl ClosureKind {
-    /// All kinds, fastest-to-implement order.
-    pub const ALL: [ClosureKind; 5] = [
+    /// All kinds.
+    pub const ALL: [ClosureKind; 6] = [
         ClosureKind::Bingham,
+        ClosureKind::BinghamHalley,
         ClosureKind::BinghamBessel,
         ClosureKind::Quadratic,
         ClosureKind::Fitted6,
@@ -603,6 +635,7 @@ impl Closure for ClosureKind {
     fn name(&self) -> &'static str {
         match self {
             ClosureKind::Bingham => "bingham",
+            ClosureKind::BinghamHalley => "bingham-halley",
             ClosureKind::BinghamBessel => "bingham-bessel",
             ClosureKind::Quadratic => "quadratic",
             ClosureKind::Fitted6 => "fitted-6",
@@ -614,6 +647,11 @@ impl Closure for ClosureKind {
     fn eval(&self, d11: f64, d12: f64, b_warm: f64) -> Result<Moment, ClosureError> {
         match self {
             ClosureKind::Bingham => Bingham::default().eval(d11, d12, b_warm),
+            ClosureKind::BinghamHalley => Bingham::with_params(BinghamParams {
+                solver: Solver::Halley,
+                ..BinghamParams::default()
+            })
+            .eval(d11, d12, b_warm),
             ClosureKind::BinghamBessel => Bingham::with_params(BinghamParams {
                 ratio: RatioMethod::Bessel,
                 ..BinghamParams::default()
