@@ -3,7 +3,10 @@
 //!
 //! Numerical kernels here never touch files or the command line.
 
+pub mod closure;
 pub mod fem;
 pub mod geometry;
 pub mod mesh;
 pub mod stokes;
+
+pub use closure::homogeneous;
