@@ -7,6 +7,7 @@ pub mod closure;
 pub mod fem;
 pub mod geometry;
 pub mod mesh;
+pub mod nematic;
 pub mod stokes;
 
 pub use closure::homogeneous;

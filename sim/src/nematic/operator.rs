@@ -1,0 +1,383 @@
+//! Mass and stiffness matrices of the nodal Q_k space on the moving mesh,
+//! their SPD combination `c M + d_T K` with one symbolic Cholesky analysis
+//! per mesh topology, and the element quadrature geometry they need.
+
+use crate::fem::{GEOM_STRIDE, Lagrange1d, Tabulation, gauss_legendre, geometry_record};
+use crate::geometry::Vec2;
+use crate::mesh::Mesh;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::cholesky::{
+    LltRef, SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky,
+};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, MatMut, Par, Side};
+use rayon::prelude::*;
+
+/// Geometry at every quadrature point for one object position: the records
+/// of [`crate::fem::geometry_record`] and the mesh-velocity map
+/// `dx/dx_o - I` (4 numbers `a11, a12, a21, a22` per point), so the mesh
+/// velocity for object velocity `U` is `w = U + A U`.
+#[derive(Debug, Clone)]
+pub struct QuadGeometry {
+    /// Gauss points per direction.
+    pub nq: usize,
+    /// 1-D Gauss points.
+    pub qx: Vec<f64>,
+    /// 1-D Gauss weights.
+    pub qw: Vec<f64>,
+    /// Records, `GEOM_STRIDE` per point, point `e * nq^2 + qj * nq + qi`.
+    pub records: Vec<f64>,
+    /// `dx/dx_o - I` per point.
+    pub mesh_map: Vec<f64>,
+}
+
+impl QuadGeometry {
+    /// Empty buffers for `mesh` with `nq` points per direction.
+    pub fn new(mesh: &Mesh, nq: usize) -> Self {
+        let (qx, qw) = gauss_legendre(nq);
+        let n = mesh.n_elements() * nq * nq;
+        Self {
+            nq,
+            qx,
+            qw,
+            records: vec![0.0; n * GEOM_STRIDE],
+            mesh_map: vec![0.0; 4 * n],
+        }
+    }
+
+    /// Fills the geometry for object centre `x_o` (parallel over elements).
+    pub fn update(&mut self, mesh: &Mesh, x_o: Vec2) {
+        let nq = self.nq;
+        let nq2 = nq * nq;
+        let (qx, qw) = (&self.qx, &self.qw);
+        self.records
+            .par_chunks_mut(nq2 * GEOM_STRIDE)
+            .zip(self.mesh_map.par_chunks_mut(4 * nq2))
+            .enumerate()
+            .for_each(|(e, (g, a))| {
+                let (et, er) = (e / mesh.n_r, e % mesh.n_r);
+                for qj in 0..nq {
+                    let phi = mesh.angle(et, qx[qj]);
+                    let dir = [phi.cos(), phi.sin()];
+                    let hit = mesh.container.ray(x_o, dir);
+                    for qi in 0..nq {
+                        let mp = mesh.map_with_ray(x_o, er, qx[qi], dir, hit.t, hit.dt_dphi);
+                        let q = qj * nq + qi;
+                        geometry_record(
+                            &mut g[q * GEOM_STRIDE..(q + 1) * GEOM_STRIDE],
+                            mp.x,
+                            mp.jac,
+                            qw[qi] * qw[qj],
+                        );
+                        let s = mesh.s_of(er, qx[qi]).0;
+                        a[4 * q] = s * dir[0] * hit.dt_dp[0];
+                        a[4 * q + 1] = s * dir[0] * hit.dt_dp[1];
+                        a[4 * q + 2] = s * dir[1] * hit.dt_dp[0];
+                        a[4 * q + 3] = s * dir[1] * hit.dt_dp[1];
+                    }
+                }
+            });
+    }
+
+    /// Mesh velocity at point `q` for object velocity `u`.
+    #[inline]
+    pub fn mesh_velocity(&self, q: usize, u: Vec2) -> Vec2 {
+        let a = &self.mesh_map[4 * q..4 * q + 4];
+        [
+            u[0] + a[0] * u[0] + a[1] * u[1],
+            u[1] + a[2] * u[0] + a[3] * u[1],
+        ]
+    }
+}
+
+/// Mass and stiffness of the nodal space, assembled in place on a fixed
+/// pattern (upper triangle, CSC), and the Cholesky factor of `c M + d K`.
+pub struct DOperator {
+    /// Basis of the nodal space at the Gauss points.
+    pub tab: Tabulation,
+    /// Element connectivity, `(k+1)^2` per element.
+    pub elements: Vec<u32>,
+    n: usize,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    pos: Vec<u32>,
+    mass: Vec<f64>,
+    stiff: Vec<f64>,
+    combined: Vec<f64>,
+    elem: Vec<f64>,
+    symbolic: SymbolicCholesky<usize>,
+    l_values: Vec<f64>,
+    factor_buf: MemBuffer,
+    solve_buf: MemBuffer,
+    factored: bool,
+}
+
+impl std::fmt::Debug for DOperator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("DOperator")
+            .field("n", &self.n)
+            .field("nnz", &self.row_idx.len())
+            .finish()
+    }
+}
+
+/// The Cholesky factorization failed (the matrix is not positive definite:
+/// a degenerate mesh or a non-positive time step or diffusivity).
+#[derive(Debug, thiserror::Error)]
+#[error("D operator: {0}")]
+pub struct OperatorError(pub String);
+
+impl DOperator {
+    /// Analyses the pattern of `mesh` (with `nq` Gauss points per direction).
+    pub fn new(mesh: &Mesh, nq: usize) -> Result<Self, OperatorError> {
+        let k = mesh.k;
+        let basis = Lagrange1d::gll(k);
+        let (qx, _) = gauss_legendre(nq);
+        let tab = Tabulation::new(&basis, &qx);
+        let nb = tab.nb();
+        let n_el = mesh.n_elements();
+        let n = mesh.n_nodes();
+        let mut elements = Vec::with_capacity(n_el * nb);
+        for e in 0..n_el {
+            for j in 0..=k {
+                for i in 0..=k {
+                    elements.push(mesh.global_node(e, i, j) as u32);
+                }
+            }
+        }
+        let mut cols: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for e in 0..n_el {
+            let conn = &elements[e * nb..(e + 1) * nb];
+            for &a in conn {
+                for &b in conn {
+                    let (i, j) = (a.min(b) as usize, a.max(b) as usize);
+                    cols[j].push(i);
+                }
+            }
+        }
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        let mut row_idx = Vec::new();
+        col_ptr.push(0);
+        for c in &mut cols {
+            c.sort_unstable();
+            c.dedup();
+            row_idx.extend_from_slice(c);
+            col_ptr.push(row_idx.len());
+        }
+        let mut pos = vec![u32::MAX; n_el * nb * nb];
+        for e in 0..n_el {
+            let conn = &elements[e * nb..(e + 1) * nb];
+            for (la, &a) in conn.iter().enumerate() {
+                for (lb, &b) in conn.iter().enumerate() {
+                    if a <= b {
+                        let (i, j) = (a as usize, b as usize);
+                        let rows = &row_idx[col_ptr[j]..col_ptr[j + 1]];
+                        let at = rows.binary_search(&i).expect("pattern holds every pair");
+                        pos[(e * nb + la) * nb + lb] = (col_ptr[j] + at) as u32;
+                    }
+                }
+            }
+        }
+        let sym = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
+        let symbolic = factorize_symbolic_cholesky(
+            sym,
+            Side::Upper,
+            SymmetricOrdering::Amd,
+            Default::default(),
+        )
+        .map_err(|e| OperatorError(format!("symbolic Cholesky: {e:?}")))?;
+        let l_values = vec![0.0; symbolic.len_val()];
+        let factor_buf = MemBuffer::new(
+            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
+        );
+        let solve_buf = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(2, Par::Seq));
+        let nnz = row_idx.len();
+        Ok(Self {
+            tab,
+            elements,
+            n,
+            col_ptr,
+            row_idx,
+            pos,
+            mass: vec![0.0; nnz],
+            stiff: vec![0.0; nnz],
+            combined: vec![0.0; nnz],
+            elem: vec![0.0; n_el * 2 * nb * nb],
+            symbolic,
+            l_values,
+            factor_buf,
+            solve_buf,
+            factored: false,
+        })
+    }
+
+    /// Number of nodes.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// Stored entries of the upper triangle.
+    pub fn nnz(&self) -> usize {
+        self.row_idx.len()
+    }
+
+    /// Assembles `M` and `K` for the given geometry (parallel element
+    /// kernels, sequential scatter: deterministic).
+    pub fn assemble(&mut self, geom: &QuadGeometry) {
+        let nb = self.tab.nb();
+        let nq2 = geom.nq * geom.nq;
+        let tab = &self.tab;
+        self.elem
+            .par_chunks_mut(2 * nb * nb)
+            .enumerate()
+            .for_each(|(e, buf)| {
+                let (m, kk) = buf.split_at_mut(nb * nb);
+                m.fill(0.0);
+                kk.fill(0.0);
+                let g = &geom.records[e * nq2 * GEOM_STRIDE..(e + 1) * nq2 * GEOM_STRIDE];
+                let mut gx = [0.0; 64];
+                let mut gy = [0.0; 64];
+                for q in 0..nq2 {
+                    let gq = &g[q * GEOM_STRIDE..(q + 1) * GEOM_STRIDE];
+                    let w = gq[6];
+                    let v = &tab.val[q * nb..(q + 1) * nb];
+                    for l in 0..nb {
+                        let (dxi, deta) = (tab.dxi[q * nb + l], tab.deta[q * nb + l]);
+                        gx[l] = gq[2] * dxi + gq[4] * deta;
+                        gy[l] = gq[3] * dxi + gq[5] * deta;
+                    }
+                    for a in 0..nb {
+                        let (wa, wx, wy) = (w * v[a], w * gx[a], w * gy[a]);
+                        for b in a..nb {
+                            m[a * nb + b] += wa * v[b];
+                            kk[a * nb + b] += wx * gx[b] + wy * gy[b];
+                        }
+                    }
+                }
+                for a in 0..nb {
+                    for b in 0..a {
+                        m[a * nb + b] = m[b * nb + a];
+                        kk[a * nb + b] = kk[b * nb + a];
+                    }
+                }
+            });
+        self.mass.fill(0.0);
+        self.stiff.fill(0.0);
+        for e in 0..self.elements.len() / nb {
+            let buf = &self.elem[e * 2 * nb * nb..(e + 1) * 2 * nb * nb];
+            let pos = &self.pos[e * nb * nb..(e + 1) * nb * nb];
+            for (idx, &p) in pos.iter().enumerate() {
+                if p != u32::MAX {
+                    self.mass[p as usize] += buf[idx];
+                    self.stiff[p as usize] += buf[nb * nb + idx];
+                }
+            }
+        }
+        self.factored = false;
+    }
+
+    /// Factorizes `c M + d K` (both assembled by [`DOperator::assemble`]).
+    pub fn factor(&mut self, c: f64, d: f64) -> Result<(), OperatorError> {
+        for ((o, &m), &k) in self.combined.iter_mut().zip(&self.mass).zip(&self.stiff) {
+            *o = c * m + d * k;
+        }
+        let a = SparseColMatRef::new(
+            SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.col_ptr, None, &self.row_idx),
+            &self.combined,
+        );
+        let stack = MemStack::new(&mut self.factor_buf);
+        self.symbolic
+            .factorize_numeric_llt(
+                &mut self.l_values,
+                a,
+                Side::Upper,
+                Default::default(),
+                Par::Seq,
+                stack,
+                Default::default(),
+            )
+            .map_err(|e| OperatorError(format!("Cholesky of c M + d_T K: {e:?}")))?;
+        self.factored = true;
+        Ok(())
+    }
+
+    /// `y += alpha M x` (M symmetric, upper triangle stored).
+    pub fn mass_mul_add(&self, alpha: f64, x: &[f64], y: &mut [f64]) {
+        for j in 0..self.n {
+            for p in self.col_ptr[j]..self.col_ptr[j + 1] {
+                let i = self.row_idx[p];
+                let a = alpha * self.mass[p];
+                y[i] += a * x[j];
+                if i != j {
+                    y[j] += a * x[i];
+                }
+            }
+        }
+    }
+
+    /// `y += alpha K x`.
+    pub fn stiffness_mul_add(&self, alpha: f64, x: &[f64], y: &mut [f64]) {
+        for j in 0..self.n {
+            for p in self.col_ptr[j]..self.col_ptr[j + 1] {
+                let i = self.row_idx[p];
+                let a = alpha * self.stiff[p];
+                y[i] += a * x[j];
+                if i != j {
+                    y[j] += a * x[i];
+                }
+            }
+        }
+    }
+
+    /// Solves `(c M + d K) X = B` in place for the two columns of `rhs`
+    /// (`[col0 | col1]`, each of length n).
+    pub fn solve_two(&mut self, rhs: &mut [f64]) -> Result<(), OperatorError> {
+        if !self.factored {
+            return Err(OperatorError("solve before factor".into()));
+        }
+        let llt = LltRef::<usize, f64>::new(&self.symbolic, &self.l_values);
+        let stack = MemStack::new(&mut self.solve_buf);
+        let n = self.n;
+        let mat = MatMut::from_column_major_slice_mut(rhs, n, 2);
+        llt.solve_in_place_with_conj(Conj::No, mat, Par::Seq, stack);
+        if rhs.iter().any(|v| !v.is_finite()) {
+            return Err(OperatorError("the D solve produced a non-finite value".into()));
+        }
+        Ok(())
+    }
+
+    /// Assembles `b_i = int phi_i F` from `F` at the quadrature points
+    /// (`f`: 2 per point) into `out` (`[b11 | b12]`, 2n), parallel element
+    /// kernels into `scratch` (`2 nb` per element), sequential scatter.
+    pub fn load_vector(&self, geom: &QuadGeometry, f: &[f64], scratch: &mut [f64], out: &mut [f64]) {
+        let nb = self.tab.nb();
+        let nq2 = geom.nq * geom.nq;
+        let tab = &self.tab;
+        scratch
+            .par_chunks_mut(2 * nb)
+            .enumerate()
+            .for_each(|(e, be)| {
+                be.fill(0.0);
+                for q in 0..nq2 {
+                    let gq = e * nq2 + q;
+                    let w = geom.records[gq * GEOM_STRIDE + 6];
+                    let (f0, f1) = (w * f[2 * gq], w * f[2 * gq + 1]);
+                    for l in 0..nb {
+                        let v = tab.val[q * nb + l];
+                        be[l] += v * f0;
+                        be[nb + l] += v * f1;
+                    }
+                }
+            });
+        out.fill(0.0);
+        let n = self.n;
+        for e in 0..self.elements.len() / nb {
+            let be = &scratch[e * 2 * nb..(e + 1) * 2 * nb];
+            for l in 0..nb {
+                let i = self.elements[e * nb + l] as usize;
+                out[i] += be[l];
+                out[n + i] += be[nb + l];
+            }
+        }
+    }
+}

@@ -1,0 +1,402 @@
+//! The coupled step: closure at the quadrature points, the Stokes solve for
+//! the velocity and the free object, the explicit D right-hand side, the
+//! implicit diffusion solve, and the object's SBDF2 position update.
+//!
+//! One call of [`Stepper::solve_flow`] computes everything at the current
+//! time level `n` (velocity, rigid velocities, forces); [`Stepper::advance`]
+//! then moves `D` and the object to level `n + 1`. Nothing allocates after
+//! construction.
+
+use super::{
+    DOperator, NematicParams, QuadFields, QuadGeometry, active_stress, closure_at_quadrature,
+    lam1_range, point_rhs,
+};
+use crate::closure::{Bingham, ClosureError};
+use crate::geometry::Vec2;
+use crate::mesh::Mesh;
+use crate::stokes::{Forcing, ObjectLoads, RigidDof, StokesError, StokesSolver};
+
+/// Why a step failed.
+#[derive(Debug, thiserror::Error)]
+pub enum StepError {
+    /// The closure rejected a D (lam1 left [0, 1/2], or NaN).
+    #[error("closure: {0}")]
+    Closure(#[from] ClosureError),
+    /// The Stokes solve failed.
+    #[error("Stokes: {0}")]
+    Stokes(#[from] StokesError),
+    /// The D solve failed.
+    #[error("{0}")]
+    Operator(#[from] super::operator::OperatorError),
+    /// The object came closer to the wall than allowed.
+    #[error("the object reached the wall: gap {gap:.3e} < minimum {min_gap:.3e} at x_o = ({x:.6}, {y:.6})")]
+    Contact {
+        /// The gap.
+        gap: f64,
+        /// The minimum allowed.
+        min_gap: f64,
+        /// Object centre x.
+        x: f64,
+        /// Object centre y.
+        y: f64,
+    },
+    /// A nodal D left the physical range.
+    #[error("lam1 = {lam1:.3e} at a node is outside [0, 1/2]: the run is unstable (reduce dt)")]
+    Unphysical {
+        /// The offending lam1.
+        lam1: f64,
+    },
+    /// A state vector has the wrong length.
+    #[error("state {name} has length {got}, expected {want}")]
+    Length {
+        /// Which array.
+        name: &'static str,
+        /// Its length.
+        got: usize,
+        /// Expected.
+        want: usize,
+    },
+}
+
+/// Physical parameters at one time (ramps already applied).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepParams {
+    /// Active stress alpha.
+    pub alpha: f64,
+    /// Stress coupling beta.
+    pub beta: f64,
+    /// Steric alignment zeta.
+    pub zeta: f64,
+    /// Translational diffusion d_T.
+    pub d_t: f64,
+    /// Rotational diffusion d_R.
+    pub d_r: f64,
+}
+
+/// The whole time-dependent state: what a checkpoint must hold.
+#[derive(Debug, Clone, PartialEq)]
+pub struct State {
+    /// Time of level n.
+    pub t: f64,
+    /// Step index of level n.
+    pub step: u64,
+    /// Object centre at level n.
+    pub x_o: Vec2,
+    /// Object centre at level n - 1 (valid if `has_prev`).
+    pub x_o_prev: Vec2,
+    /// Object velocity at level n - 1.
+    pub u_prev: Vec2,
+    /// D11 then D12 at the nodes, level n.
+    pub d: Vec<f64>,
+    /// D11 then D12 at the nodes, level n - 1.
+    pub d_prev: Vec<f64>,
+    /// The load vector b at level n - 1.
+    pub b_prev: Vec<f64>,
+    /// Closure warm starts at the quadrature points.
+    pub b_warm: Vec<f64>,
+    /// Whether level n - 1 exists (false before the first step).
+    pub has_prev: bool,
+}
+
+/// What the flow solve at level n produced.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FlowOutput {
+    /// Object velocity.
+    pub u: Vec2,
+    /// Object angular velocity.
+    pub omega: f64,
+    /// Forces and torques by part.
+    pub loads: ObjectLoads,
+    /// lam1 range over the nodes.
+    pub lam1_min: f64,
+    /// lam1 range over the nodes.
+    pub lam1_max: f64,
+    /// Mean and max Newton iterations of the closure.
+    pub newton_mean: f64,
+    /// Max Newton iterations.
+    pub newton_max: u32,
+    /// Relative residual of the Stokes solve.
+    pub stokes_residual: f64,
+    /// Gap between object and wall.
+    pub gap: f64,
+}
+
+/// The coupled solver. See the module docs.
+pub struct Stepper {
+    mesh: Mesh,
+    closure: Bingham,
+    /// The Stokes solver (exposed for its velocity and pressure).
+    pub stokes: StokesSolver,
+    op: DOperator,
+    geom: QuadGeometry,
+    geom_next: QuadGeometry,
+    fields: QuadFields,
+    sigma: Vec<f64>,
+    uq: Vec<f64>,
+    gradq: Vec<f64>,
+    f: Vec<f64>,
+    b_now: Vec<f64>,
+    rhs: Vec<f64>,
+    scratch: Vec<f64>,
+    /// The state at level n.
+    pub state: State,
+    flow: Option<FlowOutput>,
+    dt: f64,
+    min_gap: f64,
+}
+
+impl std::fmt::Debug for Stepper {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Stepper")
+            .field("t", &self.state.t)
+            .field("step", &self.state.step)
+            .field("x_o", &self.state.x_o)
+            .finish()
+    }
+}
+
+impl Stepper {
+    /// Sets up the solver on `mesh` at object centre `x_o` with nodal `D`
+    /// (`d = [D11 | D12]`), time step `dt`, and the rigid DOFs.
+    pub fn new(
+        mesh: Mesh,
+        x_o: Vec2,
+        d: Vec<f64>,
+        dt: f64,
+        rigid: [RigidDof; 3],
+        min_gap: f64,
+    ) -> Result<Self, StepError> {
+        let nq = mesh.k + 3;
+        let mut stokes = StokesSolver::new(mesh.clone(), Some(nq), x_o)?;
+        stokes.set_rigid(rigid);
+        let op = DOperator::new(&mesh, nq)?;
+        let n = op.n();
+        if d.len() != 2 * n {
+            return Err(StepError::Length {
+                name: "d",
+                got: d.len(),
+                want: 2 * n,
+            });
+        }
+        let nqt = mesh.n_elements() * nq * nq;
+        let mut geom = QuadGeometry::new(&mesh, nq);
+        geom.update(&mesh, x_o);
+        let geom_next = geom.clone();
+        let n_el = mesh.n_elements();
+        let nb = op.tab.nb();
+        Ok(Self {
+            closure: Bingham::default(),
+            stokes,
+            op,
+            geom,
+            geom_next,
+            fields: QuadFields::new(nqt, 1.0),
+            sigma: vec![0.0; 3 * nqt],
+            uq: vec![0.0; 2 * nqt],
+            gradq: vec![0.0; 4 * nqt],
+            f: vec![0.0; 2 * nqt],
+            b_now: vec![0.0; 2 * n],
+            rhs: vec![0.0; 2 * n],
+            scratch: vec![0.0; n_el * 2 * nb],
+            state: State {
+                t: 0.0,
+                step: 0,
+                x_o,
+                x_o_prev: x_o,
+                u_prev: [0.0; 2],
+                d_prev: d.clone(),
+                d,
+                b_prev: vec![0.0; 2 * n],
+                b_warm: vec![1.0; nqt],
+                has_prev: false,
+            },
+            flow: None,
+            dt,
+            min_gap,
+            mesh,
+        })
+    }
+
+    /// The mesh.
+    pub fn mesh(&self) -> &Mesh {
+        &self.mesh
+    }
+
+    /// Number of nodes.
+    pub fn n_nodes(&self) -> usize {
+        self.op.n()
+    }
+
+    /// Time step.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// Replaces the state (resume from a checkpoint).
+    pub fn set_state(&mut self, state: State) -> Result<(), StepError> {
+        let n = self.op.n();
+        let nqt = self.fields.b.len();
+        for (name, got, want) in [
+            ("d", state.d.len(), 2 * n),
+            ("d_prev", state.d_prev.len(), 2 * n),
+            ("b_prev", state.b_prev.len(), 2 * n),
+            ("b_warm", state.b_warm.len(), nqt),
+        ] {
+            if got != want {
+                return Err(StepError::Length { name, got, want });
+            }
+        }
+        self.geom.update(&self.mesh, state.x_o);
+        self.state = state;
+        self.flow = None;
+        Ok(())
+    }
+
+    /// Solves for the flow at level n (closure, Stokes); idempotent until
+    /// [`Stepper::advance`].
+    pub fn solve_flow(&mut self, p: &StepParams) -> Result<FlowOutput, StepError> {
+        if let Some(f) = self.flow {
+            return Ok(f);
+        }
+        let n = self.op.n();
+        let (d11, d12) = self.state.d.split_at(n);
+        let (lam1_min, lam1_max) = lam1_range(d11, d12);
+        if !(lam1_min >= -1e-12) || !lam1_max.is_finite() {
+            return Err(StepError::Unphysical { lam1: lam1_min });
+        }
+        self.fields.b.copy_from_slice(&self.state.b_warm);
+        closure_at_quadrature(
+            &self.closure,
+            &self.op.tab,
+            &self.geom.records,
+            &self.op.elements,
+            d11,
+            d12,
+            &mut self.fields,
+        )?;
+        active_stress(&self.fields, p.alpha, p.beta, p.zeta, &mut self.sigma);
+        self.stokes.set_position(self.state.x_o)?;
+        self.stokes.assemble(&Forcing {
+            beta: p.beta,
+            s: Some(&self.fields.s),
+            sigma_f: Some(&self.sigma),
+            body: None,
+        })?;
+        self.stokes.factor()?;
+        self.stokes.solve()?;
+        let [ux, uy, omega] = self.stokes.rigid_velocity();
+        let iters = &self.fields.iters;
+        let out = FlowOutput {
+            u: [ux, uy],
+            omega,
+            loads: self.stokes.loads(),
+            lam1_min,
+            lam1_max,
+            newton_mean: iters.iter().map(|&i| i as f64).sum::<f64>() / iters.len() as f64,
+            newton_max: iters.iter().copied().max().unwrap_or(0),
+            stokes_residual: self.stokes.relative_residual(),
+            gap: self.mesh.container.gap(self.state.x_o, self.mesh.radius),
+        };
+        self.flow = Some(out);
+        Ok(out)
+    }
+
+    /// Advances D and the object from level n to n + 1 (calls
+    /// [`Stepper::solve_flow`] first if needed). `p_next` supplies d_T at
+    /// the new level (ramps).
+    pub fn advance(&mut self, p: &StepParams, d_t_next: f64) -> Result<(), StepError> {
+        let flow = self.solve_flow(p)?;
+        let n = self.op.n();
+        let nqt = self.fields.b.len();
+        // explicit right-hand side at level n
+        self.stokes
+            .fields_at_quadrature(Some(&mut self.uq), None, Some(&mut self.gradq));
+        let np = NematicParams {
+            zeta: p.zeta,
+            d_r: p.d_r,
+        };
+        let fl = &self.fields;
+        for q in 0..nqt {
+            let w = self.geom.mesh_velocity(q, flow.u);
+            let a = [self.uq[2 * q] - w[0], self.uq[2 * q + 1] - w[1]];
+            let r = point_rhs(
+                fl.d[2 * q],
+                fl.d[2 * q + 1],
+                &fl.grad_d[4 * q..4 * q + 4],
+                a,
+                &self.gradq[4 * q..4 * q + 4],
+                &fl.s[5 * q..5 * q + 5],
+                fl.dd_minus_sd[2 * q],
+                fl.dd_minus_sd[2 * q + 1],
+                &np,
+            );
+            self.f[2 * q] = r[0];
+            self.f[2 * q + 1] = r[1];
+        }
+        self.op
+            .load_vector(&self.geom, &self.f, &mut self.scratch, &mut self.b_now);
+
+        // object position at level n + 1 (SBDF2, BDF1 start)
+        let dt = self.dt;
+        let st = &self.state;
+        let x_next = if st.has_prev {
+            [
+                (4.0 * st.x_o[0] - st.x_o_prev[0]) / 3.0
+                    + 2.0 * dt / 3.0 * (2.0 * flow.u[0] - st.u_prev[0]),
+                (4.0 * st.x_o[1] - st.x_o_prev[1]) / 3.0
+                    + 2.0 * dt / 3.0 * (2.0 * flow.u[1] - st.u_prev[1]),
+            ]
+        } else {
+            [st.x_o[0] + dt * flow.u[0], st.x_o[1] + dt * flow.u[1]]
+        };
+        let gap = self.mesh.container.gap(x_next, self.mesh.radius);
+        if !(gap >= self.min_gap) {
+            return Err(StepError::Contact {
+                gap,
+                min_gap: self.min_gap,
+                x: x_next[0],
+                y: x_next[1],
+            });
+        }
+
+        // implicit diffusion on the mesh at level n + 1
+        self.geom_next.update(&self.mesh, x_next);
+        self.op.assemble(&self.geom_next);
+        self.rhs.fill(0.0);
+        let c0 = if st.has_prev { 1.5 } else { 1.0 };
+        for c in 0..2 {
+            let (dn, dp) = (&st.d[c * n..(c + 1) * n], &st.d_prev[c * n..(c + 1) * n]);
+            let r = &mut self.rhs[c * n..(c + 1) * n];
+            if st.has_prev {
+                self.op.mass_mul_add(2.0 / dt, dn, r);
+                self.op.mass_mul_add(-0.5 / dt, dp, r);
+                for i in 0..n {
+                    r[i] += 2.0 * self.b_now[c * n + i] - st.b_prev[c * n + i];
+                }
+            } else {
+                self.op.mass_mul_add(1.0 / dt, dn, r);
+                for i in 0..n {
+                    r[i] += self.b_now[c * n + i];
+                }
+            }
+        }
+        self.op.factor(c0 / dt, d_t_next)?;
+        self.op.solve_two(&mut self.rhs)?;
+
+        // shift levels
+        let st = &mut self.state;
+        std::mem::swap(&mut st.d_prev, &mut st.d);
+        st.d.copy_from_slice(&self.rhs);
+        std::mem::swap(&mut st.b_prev, &mut self.b_now);
+        st.x_o_prev = st.x_o;
+        st.x_o = x_next;
+        st.u_prev = flow.u;
+        st.b_warm.copy_from_slice(&self.fields.b);
+        st.has_prev = true;
+        st.step += 1;
+        st.t = st.step as f64 * dt;
+        std::mem::swap(&mut self.geom, &mut self.geom_next);
+        self.flow = None;
+        Ok(())
+    }
+}
