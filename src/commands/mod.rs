@@ -1,0 +1,120 @@
+//! Subcommands. Each stage is its own subcommand; `run` chains them.
+
+mod check;
+mod run;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// The embedded default scenario (`data/scenarios/default.toml`).
+pub const DEFAULT_SCENARIO: &str = include_str!("../../data/scenarios/default.toml");
+
+/// Exit code of a stage that has not been built yet.
+pub const NOT_BUILT: u8 = 3;
+
+/// activenem: a free rigid object in a confined active contractile nematic.
+///
+/// Simulates the object and the orientation tensor D (MCAP), tracks the
+/// +-1/2 defects and the object's charge m_o (Parquet), labels the outcome
+/// (fixed point, limit cycle, chaos) and replays runs in Rerun.
+/// All quantities are non-dimensional as in MODEL.md (object radius a = 1).
+#[derive(Debug, Parser)]
+#[command(name = "activenem", version, about, long_about)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// Scenario selection shared by `run`, `sim` and `check`.
+#[derive(Debug, clap::Args)]
+pub struct ScenarioArgs {
+    /// Override any scenario key, e.g. `--set physics.alpha=4.8` or
+    /// `--set geometry.object_centre=[0.5,0]`; repeatable. Values are TOML.
+    #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+    pub sets: Vec<String>,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run every stage on a scenario into one run folder (run.mcap, tables,
+    /// report). With no SCENARIO, runs the embedded default scenario.
+    Run(run::RunArgs),
+    /// Simulate a scenario into run.mcap (the solver stage).
+    Sim {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Output directory [default: out/<scenario name>].
+        #[arg(short, long, value_name = "DIR")]
+        output: Option<PathBuf>,
+        /// Continue a run from its run.mcap (or checkpoint), bit for bit.
+        #[arg(long, value_name = "RUN.MCAP")]
+        resume: Option<PathBuf>,
+        #[command(flatten)]
+        scenario_args: ScenarioArgs,
+    },
+    /// Find and follow the +-1/2 defects and m_o in a recording; writes the
+    /// object, defects, tracks and events tables (Parquet).
+    Track {
+        /// The recording to read.
+        recording: PathBuf,
+        /// Output directory [default: the recording's folder].
+        #[arg(short, long, value_name = "DIR")]
+        output: Option<PathBuf>,
+    },
+    /// Label outcomes (fixed point, limit cycle, chaos) with periods and
+    /// amplitudes, over one run folder or many; writes summary.parquet,
+    /// report.md and plots.
+    Analyze {
+        /// Run folders holding the tables `track` wrote.
+        #[arg(required = true)]
+        runs: Vec<PathBuf>,
+        /// Output directory [default: the single run's folder, or ./analysis].
+        #[arg(short, long, value_name = "DIR")]
+        output: Option<PathBuf>,
+    },
+    /// Replay a recording in Rerun (build with `--features rerun`).
+    View {
+        /// The recording to replay.
+        recording: PathBuf,
+        /// Folder with the track tables, to show defects, tracks and events.
+        #[arg(long, value_name = "DIR")]
+        tables: Option<PathBuf>,
+        /// Save the Rerun recording to this file instead of spawning a viewer.
+        #[arg(long, value_name = "RUN.RRD")]
+        save: Option<PathBuf>,
+        /// Spawn the Rerun viewer.
+        #[arg(long)]
+        spawn: bool,
+    },
+    /// Parse and validate scenario files and print the resolved scenario
+    /// (every key, defaults filled in). With no file, checks the embedded
+    /// default.
+    Check(check::CheckArgs),
+    /// Run the long reproduction suite of the paper's numbers.
+    Validate {
+        /// Only list the validations and their expected run times.
+        #[arg(long)]
+        list: bool,
+    },
+}
+
+fn not_built(stage: &str, issue: u32) -> anyhow::Result<ExitCode> {
+    eprintln!(
+        "activenem {stage}: this stage has not been built yet (tracked as issue {issue}); nothing was done"
+    );
+    Ok(ExitCode::from(NOT_BUILT))
+}
+
+/// Runs the chosen subcommand.
+pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
+    match cli.command {
+        Command::Run(args) => run::run(args),
+        Command::Check(args) => check::check(args),
+        Command::Sim { .. } => not_built("sim", 10),
+        Command::Track { .. } => not_built("track", 5),
+        Command::Analyze { .. } => not_built("analyze", 6),
+        Command::View { .. } => not_built("view", 7),
+        Command::Validate { .. } => not_built("validate", 10),
+    }
+}

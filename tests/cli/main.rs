@@ -1,0 +1,142 @@
+//! The `activenem` binary run as a user would: exit codes, messages that
+//! name the offending key, the run folder and what it contains.
+
+use activenem_schemas::recording::Recording;
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn activenem(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_activenem"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn scenarios() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenarios")
+}
+
+#[test]
+fn run_with_no_arguments_writes_the_default_run_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = activenem(&["run"], dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let run = dir.path().join("out/default");
+    let rec = Recording::open(&run.join("run.mcap")).unwrap();
+    assert!(!rec.truncated);
+    assert_eq!(rec.config.scenario_name, "default");
+    let mesh = rec.mesh().unwrap();
+    assert_eq!((mesh.order, mesh.n_theta, mesh.n_r), (3, 24, 4));
+    let resolved = std::fs::read_to_string(run.join("scenario.toml")).unwrap();
+    assert_eq!(resolved, rec.config.scenario_toml);
+    // a second run into the same folder is refused, and nothing is lost
+    let before = std::fs::read(run.join("run.mcap")).unwrap();
+    let o = activenem(&["run"], dir.path());
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("already exists"), "{}", stderr(&o));
+    assert_eq!(std::fs::read(run.join("run.mcap")).unwrap(), before);
+    // --force replaces it
+    let o = activenem(
+        &["run", "--force", "--set", "physics.alpha=4.8"],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rec = Recording::open(&run.join("run.mcap")).unwrap();
+    assert!(rec.config.scenario_toml.contains("alpha = 4.8"));
+}
+
+#[test]
+fn run_and_check_reject_bad_values_naming_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = activenem(&["run", "--set", "discretisation.k=9"], dir.path());
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("discretisation.k = 9"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(stderr(&o).contains("2..=6"), "{}", stderr(&o));
+    assert!(
+        !dir.path().join("out").exists(),
+        "nothing is written for a bad scenario"
+    );
+    let o = activenem(&["check", "--set", "physics.d_r=-1"], dir.path());
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("physics.d_r = -1"), "{}", stderr(&o));
+    let o = activenem(&["check", "missing.toml"], dir.path());
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("missing.toml"), "{}", stderr(&o));
+}
+
+#[test]
+fn check_accepts_every_shipped_scenario() {
+    let files: Vec<String> = std::fs::read_dir(scenarios())
+        .unwrap()
+        .map(|e| e.unwrap().path().display().to_string())
+        .filter(|p| p.ends_with(".toml"))
+        .collect();
+    let mut args = vec!["check", "--quiet"];
+    args.extend(files.iter().map(String::as_str));
+    let o = activenem(&args, Path::new("."));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        String::from_utf8_lossy(&o.stdout).lines().count(),
+        files.len()
+    );
+    // the embedded default is the shipped default.toml, resolved
+    let o = activenem(&["check"], Path::new("."));
+    assert!(o.status.success());
+    let embedded = String::from_utf8(o.stdout).unwrap();
+    let shipped = activenem(
+        &["check", scenarios().join("default.toml").to_str().unwrap()],
+        Path::new("."),
+    );
+    assert_eq!(embedded, String::from_utf8(shipped.stdout).unwrap());
+}
+
+#[test]
+fn stages_not_built_yet_say_so_and_exit_3() {
+    let dir = tempfile::tempdir().unwrap();
+    for args in [
+        vec!["sim", "x.toml"],
+        vec!["track", "run.mcap"],
+        vec!["analyze", "out"],
+        vec!["view", "run.mcap"],
+        vec!["validate"],
+    ] {
+        let o = activenem(&args, dir.path());
+        assert_eq!(o.status.code(), Some(3), "{args:?}");
+        assert!(
+            stderr(&o).contains("not been built yet"),
+            "{args:?}: {}",
+            stderr(&o)
+        );
+    }
+}
+
+#[test]
+fn help_documents_every_flag() {
+    for sub in [
+        "run", "sim", "track", "analyze", "view", "check", "validate",
+    ] {
+        let o = activenem(&[sub, "--help"], Path::new("."));
+        assert!(o.status.success());
+        let text = String::from_utf8(o.stdout).unwrap();
+        assert!(text.contains("Usage: activenem"), "{sub}");
+    }
+    let o = activenem(&["run", "--help"], Path::new("."));
+    let text = String::from_utf8(o.stdout).unwrap();
+    for flag in [
+        "--output",
+        "--set",
+        "--force",
+        "default: out/<scenario name>",
+    ] {
+        assert!(text.contains(flag), "run --help lacks {flag}");
+    }
+}
