@@ -274,8 +274,12 @@ table!(
     m_o: f64,
     /// Nematic charge of the container wall.
     m_wall: f64,
-    /// Largest lam1 over the nodes.
+    /// Largest lam1 over the nodes (1/2 at a defect core).
     lam1_max: f64,
+    /// Smallest lam1 over the nodes (1/2 everywhere means isotropic).
+    lam1_min: f64,
+    /// Largest fluid speed over the nodes; NaN when u was not recorded.
+    u_max: f64,
     /// Number of +1/2 defects.
     n_plus: u32,
     /// Number of -1/2 defects.

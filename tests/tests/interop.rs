@@ -81,6 +81,8 @@ fn python_mcap_and_pyarrow_read_what_we_write() {
             m_o: 1.0,
             m_wall: 1.0,
             lam1_max: 0.093,
+            lam1_min: 0.016,
+            u_max: 0.1,
             n_plus: 1,
             n_minus: 1,
             n_other: 0,
