@@ -1,0 +1,137 @@
+//! The coupled D + Stokes stepper on exact solutions and symmetries.
+
+use activenem_sim::closure::homogeneous::equilibrium;
+use activenem_sim::geometry::Container;
+use activenem_sim::mesh::Mesh;
+use activenem_sim::nematic::{InitialField, StepParams, Stepper, initial_d};
+use activenem_sim::stokes::{RigidDof, WallVelocity};
+
+fn stepper(x_o: [f64; 2], field: InitialField, lam1: f64, dt: f64, rigid: [RigidDof; 3]) -> Stepper {
+    let mesh = Mesh::new(Container::Circle { r: 2.0 }, 1.0, 3, 16, 3, 1.5).unwrap();
+    let (x, y) = mesh.node_positions(x_o);
+    let n = x.len();
+    let mut d = vec![0.0; 2 * n];
+    let (d11, d12) = d.split_at_mut(n);
+    initial_d(field, lam1, &x, &y, x_o, 1.0, d11, d12);
+    Stepper::new(mesh, x_o, d, dt, rigid, 1e-3).unwrap()
+}
+
+fn params(alpha: f64, zeta: f64) -> StepParams {
+    StepParams {
+        alpha,
+        beta: 0.5,
+        zeta,
+        d_t: 0.01,
+        d_r: 0.02,
+    }
+}
+
+fn lam1_nodes(s: &Stepper) -> Vec<f64> {
+    let n = s.n_nodes();
+    (0..n)
+        .map(|i| 0.5 - (s.state.d[i] - 0.5).hypot(s.state.d[n + i]))
+        .collect()
+}
+
+/// alpha = 0 and a uniform D: no flow, and lam1 relaxes to the homogeneous
+/// equilibrium lam1*(zeta) of the closure module.
+#[test]
+fn uniform_d_without_activity_relaxes_to_the_homogeneous_equilibrium() {
+    let zeta = 0.7;
+    let star = equilibrium(zeta, 0.02).unwrap().lam1_star;
+    let mut s = stepper([0.2, 0.1], InitialField::Uniform(0.4), 0.3, 0.05, [RigidDof::Free; 3]);
+    let p = params(0.0, zeta);
+    for _ in 0..400 {
+        let f = s.solve_flow(&p).unwrap();
+        assert!(f.u[0].abs() + f.u[1].abs() < 1e-12, "{:?}", f.u);
+        s.advance(&p, p.d_t).unwrap();
+    }
+    for l in lam1_nodes(&s) {
+        assert!((l - star).abs() < 2e-6, "lam1 {l} vs lam1* {star}");
+    }
+    // the director did not turn
+    let n = s.n_nodes();
+    let angle = 0.5 * (2.0 * s.state.d[n]).atan2(2.0 * s.state.d[0] - 1.0);
+    assert!((angle - 0.4).abs() < 1e-10, "{angle}");
+}
+
+/// A uniform D in solid-body rotation (object and container rotating
+/// together at Omega) rotates rigidly at Omega, with second-order error in
+/// dt (measured at t = 2 for dt = 0.02, 0.01, 0.005).
+#[test]
+fn uniform_d_in_solid_body_rotation_rotates_at_the_flow_rate() {
+    let omega = 0.2;
+    let zeta = 0.7;
+    let star = equilibrium(zeta, 0.02).unwrap().lam1_star;
+    let rigid = [RigidDof::Prescribed(0.0), RigidDof::Prescribed(0.0), RigidDof::Prescribed(omega)];
+    let p = params(0.0, zeta);
+    let max_err = |dt: f64| {
+        let mut s = stepper([0.0, 0.0], InitialField::Uniform(0.0), star, dt, rigid);
+        s.stokes.set_wall_velocity(WallVelocity::Rotation(omega)).unwrap();
+        let steps = (2.0 / dt).round() as usize;
+        for _ in 0..steps {
+            s.advance(&p, p.d_t).unwrap();
+        }
+        let t = steps as f64 * dt;
+        let n = s.n_nodes();
+        (0..n)
+            .map(|i| {
+                let angle = 0.5 * (2.0 * s.state.d[n + i]).atan2(2.0 * s.state.d[i] - 1.0);
+                (angle - omega * t).abs()
+            })
+            .fold(0.0, f64::max)
+    };
+    // error = spatial floor (the Q_k velocity is not exactly rigid on curved
+    // elements) + C dt^2: differences of successive errors fall fourfold.
+    let (e1, e2, e3) = (max_err(0.02), max_err(0.01), max_err(0.005));
+    let order = ((e1 - e2) / (e2 - e3)).log2();
+    eprintln!("rotation angle error at t = 2: {e1:.3e}, {e2:.3e}, {e3:.3e}; order {order:.2}");
+    assert!((order - 2.0).abs() < 0.3, "temporal order {order}");
+    assert!(e3 < 1e-5, "{e3}");
+}
+
+/// An object at the centre with a radial m_o = +1 start stays at the centre
+/// for alpha > 0 (mirror symmetry in every direction).
+#[test]
+fn centred_radial_start_keeps_the_object_at_the_centre() {
+    let mut s = stepper([0.0, 0.0], InitialField::Radial, 0.3, 0.02, [RigidDof::Free; 3]);
+    let p = params(5.0, 0.7);
+    let mut umax: f64 = 0.0;
+    for _ in 0..100 {
+        let f = s.solve_flow(&p).unwrap();
+        umax = umax.max(f.u[0].hypot(f.u[1]));
+        s.advance(&p, p.d_t).unwrap();
+    }
+    let r = s.state.x_o[0].hypot(s.state.x_o[1]);
+    assert!(r < 1e-12, "drifted to r = {r}, max |U| = {umax}");
+}
+
+/// Free off-centre radial start: the object moves (the fixed-point
+/// approach starts), the forces balance and lam1 stays physical.
+#[test]
+fn off_centre_radial_start_moves_the_free_object() {
+    let mut s = stepper([-0.3, 0.0], InitialField::Radial, 0.1, 0.02, [RigidDof::Free; 3]);
+    let p = params(5.0, 0.7);
+    let t0 = std::time::Instant::now();
+    let steps = 100;
+    let mut last = None;
+    for _ in 0..steps {
+        let f = s.solve_flow(&p).unwrap();
+        let tot = f.loads.total();
+        let scale = f.loads.active[0].abs().max(f.loads.active[1].abs()).max(1.0);
+        assert!(tot[0].abs() < 1e-9 * scale && tot[1].abs() < 1e-9 * scale, "{tot:?}");
+        assert!(f.lam1_min >= 0.0 && f.lam1_max <= 0.5);
+        last = Some(f);
+        s.advance(&p, p.d_t).unwrap();
+    }
+    eprintln!(
+        "{} nodes: {:.2} ms/step; U = {:?}, x_o = {:?}",
+        s.n_nodes(),
+        t0.elapsed().as_secs_f64() * 1e3 / steps as f64,
+        last.unwrap().u,
+        s.state.x_o
+    );
+    // mirror symmetry about the x axis: no transverse motion
+    assert!(s.state.x_o[1].abs() < 1e-12, "{:?}", s.state.x_o);
+    assert!(last.unwrap().u[0].abs() > 1e-6, "the object should move");
+}
