@@ -8,6 +8,7 @@ pub mod fem;
 pub mod geometry;
 pub mod mesh;
 pub mod nematic;
+pub mod simulation;
 pub mod stokes;
 
 pub use closure::homogeneous;

@@ -1,0 +1,421 @@
+//! A `Simulation`: the coupled stepper, a clock, stop criteria and
+//! pluggable writers on shared schedules (after Oceananigans' `Simulation`).
+//!
+//! Schedules are counted in steps (`round(interval / dt)`), so outputs fall
+//! on exact step indices and a resumed run writes exactly what an
+//! uninterrupted one would. Within step `n` the order is: solve the flow at
+//! level `n`; write the frame, object state and diagnostics due at `n`; write
+//! the checkpoint due at `n` (the state at level `n`); check the stop
+//! criteria; advance to `n + 1`.
+
+mod writers;
+
+pub use writers::{McapWriter, MemoryWriter, Writer};
+
+use crate::geometry::Container;
+use crate::mesh::Mesh;
+use crate::nematic::{FlowOutput, InitialField, State, StepError, StepParams, Stepper, initial_d};
+use crate::stokes::RigidDof;
+use activenem_schemas::proto;
+use activenem_schemas::scenario::{ContainerShape, Dof, Field, InitialState, Scenario};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// Why a simulation ended abnormally.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// The scenario cannot be set up (mesh, solver).
+    #[error("setting up the run: {0}")]
+    Setup(String),
+    /// A step failed (guard tripped): the recording is closed and readable
+    /// up to this point.
+    #[error("at t = {t:.4} (step {step}): {source}")]
+    Step {
+        /// Time of the failed step.
+        t: f64,
+        /// Step index.
+        step: u64,
+        /// What failed.
+        source: StepError,
+    },
+    /// A writer failed.
+    #[error("writing output: {0}")]
+    Write(String),
+    /// A checkpoint does not fit this scenario.
+    #[error("checkpoint: {0}")]
+    Checkpoint(String),
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ending {
+    /// Reached `run.t_end`.
+    EndTime,
+    /// The object settled (`run.stop.settle_speed` over `settle_window`).
+    Settled,
+    /// The wall-clock limit was reached.
+    WallTime,
+    /// Interrupted (Ctrl-C); a checkpoint was written.
+    Interrupted,
+}
+
+/// Progress reported after every step.
+#[derive(Debug, Clone, Copy)]
+pub struct Progress {
+    /// Simulated time.
+    pub t: f64,
+    /// Final simulated time.
+    pub t_end: f64,
+    /// Steps taken so far in this process.
+    pub steps: u64,
+    /// Wall seconds so far.
+    pub wall: f64,
+    /// The latest flow output.
+    pub flow: FlowOutput,
+}
+
+/// The coupled solver with its clock, schedules and writers.
+pub struct Simulation {
+    /// The scenario being run.
+    pub scenario: Scenario,
+    /// The coupled stepper.
+    pub stepper: Stepper,
+    writers: Vec<Box<dyn Writer>>,
+    frame_every: u64,
+    checkpoint_every: u64,
+    object_every: u64,
+    end_step: u64,
+    interrupt: Arc<AtomicBool>,
+    record_u: bool,
+    record_p: bool,
+}
+
+impl std::fmt::Debug for Simulation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Simulation")
+            .field("scenario", &self.scenario.name)
+            .field("stepper", &self.stepper)
+            .finish()
+    }
+}
+
+/// The solver's container for a scenario's shape.
+pub fn container_of(shape: ContainerShape) -> Container {
+    match shape {
+        ContainerShape::Circle { r } => Container::Circle { r },
+        ContainerShape::Ellipse { a, b } => Container::Ellipse { a, b },
+        ContainerShape::RoundedSquare { h, c } => Container::RoundedSquare { h, c },
+    }
+}
+
+/// The mesh a scenario asks for.
+pub fn mesh_of(s: &Scenario) -> Result<Mesh, SimError> {
+    let d = &s.discretisation;
+    Mesh::new(
+        container_of(s.container()),
+        s.geometry.object_radius,
+        d.k as usize,
+        d.n_theta as usize,
+        d.n_r as usize,
+        d.grading,
+    )
+    .map_err(|e| SimError::Setup(e.to_string()))
+}
+
+fn steps_of(interval: f64, dt: f64) -> u64 {
+    ((interval / dt).round() as u64).max(1)
+}
+
+/// The physical parameters at time `t` (ramps applied).
+pub fn params_at(s: &Scenario, t: f64) -> StepParams {
+    let at = s.physics.at(t);
+    StepParams {
+        alpha: at.alpha,
+        beta: s.physics.beta,
+        zeta: at.zeta,
+        d_t: at.d_t,
+        d_r: s.physics.d_r,
+    }
+}
+
+impl Simulation {
+    /// Sets up a run of `scenario` from its initial condition.
+    pub fn new(scenario: Scenario) -> Result<Self, SimError> {
+        let mesh = mesh_of(&scenario)?;
+        let x_o = scenario.geometry.object_centre;
+        let (x, y) = mesh.node_positions(x_o);
+        let n = x.len();
+        let mut d = vec![0.0; 2 * n];
+        let (d11, d12) = d.split_at_mut(n);
+        let i = &scenario.initial;
+        let field = match i.state {
+            InitialState::Uniform => InitialField::Uniform(i.angle),
+            InitialState::Radial => InitialField::Radial,
+            InitialState::Circumferential => InitialField::Circumferential,
+            InitialState::PlusHalf => InitialField::PlusHalf,
+            InitialState::MinusHalf => InitialField::MinusHalf,
+            InitialState::Random => InitialField::Random(i.seed),
+        };
+        initial_d(field, i.lam1, &x, &y, x_o, scenario.geometry.object_radius, d11, d12);
+        let rigid = scenario.object.dofs().map(|dof| match dof {
+            Dof::Free => RigidDof::Free,
+            Dof::Prescribed(v) => RigidDof::Prescribed(v),
+        });
+        let dt = scenario.discretisation.dt;
+        let stepper = Stepper::new(mesh, x_o, d, dt, rigid, scenario.run.stop.min_gap)
+            .map_err(|e| SimError::Setup(e.to_string()))?;
+        let r = &scenario.run;
+        Ok(Self {
+            frame_every: steps_of(r.output_interval, dt),
+            checkpoint_every: steps_of(r.checkpoint_interval, dt),
+            object_every: u64::from(r.object_every),
+            end_step: steps_of(r.t_end, dt),
+            record_u: scenario.output.fields.contains(&Field::U),
+            record_p: scenario.output.fields.contains(&Field::P),
+            scenario,
+            stepper,
+            writers: Vec::new(),
+            interrupt: Arc::new(AtomicBool::new(false)),
+        })
+    }
+
+    /// Adds a writer; every writer receives every record.
+    pub fn add_writer(&mut self, w: Box<dyn Writer>) {
+        self.writers.push(w);
+    }
+
+    /// A flag that, once set (e.g. by a Ctrl-C handler), ends the run after
+    /// the current step with a checkpoint.
+    pub fn interrupt_flag(&self) -> Arc<AtomicBool> {
+        self.interrupt.clone()
+    }
+
+    /// The checkpoint message of the current state.
+    pub fn checkpoint(&self) -> proto::Checkpoint {
+        let st = &self.stepper.state;
+        let arr = |name: &str, values: &[f64]| proto::NamedArray {
+            name: name.into(),
+            values: values.to_vec(),
+        };
+        proto::Checkpoint {
+            t: st.t,
+            step: st.step,
+            dt: self.stepper.dt(),
+            arrays: vec![
+                arr("d", &st.d),
+                arr("d_prev", &st.d_prev),
+                arr("b_prev", &st.b_prev),
+                arr("b_warm", &st.b_warm),
+            ],
+            scalars: vec![
+                arr("x_o", &st.x_o),
+                arr("x_o_prev", &st.x_o_prev),
+                arr("u_prev", &st.u_prev),
+                arr("has_prev", &[if st.has_prev { 1.0 } else { 0.0 }]),
+            ],
+        }
+    }
+
+    /// Restores the state of a checkpoint written by [`Simulation::checkpoint`].
+    pub fn restore(&mut self, c: &proto::Checkpoint) -> Result<(), SimError> {
+        if c.dt.to_bits() != self.stepper.dt().to_bits() {
+            return Err(SimError::Checkpoint(format!(
+                "written with dt = {}, the scenario has dt = {}",
+                c.dt,
+                self.stepper.dt()
+            )));
+        }
+        let get = |list: &[proto::NamedArray], name: &str| -> Result<Vec<f64>, SimError> {
+            list.iter()
+                .find(|a| a.name == name)
+                .map(|a| a.values.clone())
+                .ok_or_else(|| SimError::Checkpoint(format!("no array `{name}`")))
+        };
+        let two = |v: Vec<f64>, name: &str| -> Result<[f64; 2], SimError> {
+            v.try_into()
+                .map_err(|_| SimError::Checkpoint(format!("`{name}` is not a 2-vector")))
+        };
+        let state = State {
+            t: c.t,
+            step: c.step,
+            x_o: two(get(&c.scalars, "x_o")?, "x_o")?,
+            x_o_prev: two(get(&c.scalars, "x_o_prev")?, "x_o_prev")?,
+            u_prev: two(get(&c.scalars, "u_prev")?, "u_prev")?,
+            d: get(&c.arrays, "d")?,
+            d_prev: get(&c.arrays, "d_prev")?,
+            b_prev: get(&c.arrays, "b_prev")?,
+            b_warm: get(&c.arrays, "b_warm")?,
+            has_prev: get(&c.scalars, "has_prev")?.first() == Some(&1.0),
+        };
+        self.stepper
+            .set_state(state)
+            .map_err(|e| SimError::Checkpoint(e.to_string()))
+    }
+
+    fn frame(&self) -> proto::Frame {
+        let st = &self.stepper.state;
+        let n = self.stepper.n_nodes();
+        let (x, y) = self.stepper.stokes.node_positions();
+        let u = self.stepper.stokes.velocity();
+        let (u_x, u_y) = if self.record_u {
+            (
+                u.iter().step_by(2).copied().collect(),
+                u.iter().skip(1).step_by(2).copied().collect(),
+            )
+        } else {
+            (Vec::new(), Vec::new())
+        };
+        proto::Frame {
+            t: st.t,
+            step: st.step,
+            x_o: st.x_o[0],
+            y_o: st.x_o[1],
+            x: x.to_vec(),
+            y: y.to_vec(),
+            d11: st.d[..n].to_vec(),
+            d12: st.d[n..].to_vec(),
+            u_x,
+            u_y,
+            p: if self.record_p {
+                self.stepper.stokes.pressure_at_velocity_nodes().to_vec()
+            } else {
+                Vec::new()
+            },
+        }
+    }
+
+    fn object_state(&self, f: &FlowOutput) -> proto::ObjectState {
+        let st = &self.stepper.state;
+        let l = &f.loads;
+        proto::ObjectState {
+            t: st.t,
+            step: st.step,
+            x_o: st.x_o[0],
+            y_o: st.x_o[1],
+            u_x: f.u[0],
+            u_y: f.u[1],
+            omega: f.omega,
+            force_pressure_x: l.pressure[0],
+            force_pressure_y: l.pressure[1],
+            force_viscous_x: l.viscous[0],
+            force_viscous_y: l.viscous[1],
+            force_active_x: l.active[0],
+            force_active_y: l.active[1],
+            torque_pressure: l.pressure[2],
+            torque_viscous: l.viscous[2],
+            torque_active: l.active[2],
+        }
+    }
+
+    fn each_writer(
+        &mut self,
+        mut f: impl FnMut(&mut dyn Writer) -> Result<(), String>,
+    ) -> Result<(), SimError> {
+        for w in &mut self.writers {
+            f(w.as_mut()).map_err(SimError::Write)?;
+        }
+        Ok(())
+    }
+
+    /// Runs to the end (or a stop criterion), calling `progress` after every
+    /// step. Writers are finished in every case, so what was written stays
+    /// readable; a failed step returns its error after that.
+    pub fn run(&mut self, mut progress: impl FnMut(&Progress)) -> Result<Ending, SimError> {
+        let result = self.run_inner(&mut progress);
+        let finish: Result<(), SimError> = self
+            .writers
+            .iter_mut()
+            .try_for_each(|w| w.finish().map_err(SimError::Write));
+        let ending = result?;
+        finish?;
+        Ok(ending)
+    }
+
+    fn run_inner(&mut self, progress: &mut impl FnMut(&Progress)) -> Result<Ending, SimError> {
+        let start = Instant::now();
+        let stop = self.scenario.run.stop.clone();
+        let dt = self.stepper.dt();
+        let t_end = self.scenario.run.t_end;
+        let mut slow_since: Option<f64> = None;
+        let mut steps = 0u64;
+        let mut last_wall = start.elapsed().as_secs_f64();
+        loop {
+            let step = self.stepper.state.step;
+            let t = self.stepper.state.t;
+            let p = params_at(&self.scenario, t);
+            let flow = self.stepper.solve_flow(&p).map_err(|source| SimError::Step {
+                t,
+                step,
+                source,
+            })?;
+            if step % self.frame_every == 0 {
+                let frame = self.frame();
+                let wall_now = start.elapsed().as_secs_f64();
+                let diag = proto::Diagnostics {
+                    t,
+                    step,
+                    lam1_min: flow.lam1_min,
+                    lam1_max: flow.lam1_max,
+                    newton_iterations_max: flow.newton_max,
+                    newton_iterations_mean: flow.newton_mean,
+                    stokes_residual: flow.stokes_residual,
+                    wall_seconds_per_step: if steps > 0 {
+                        (wall_now - last_wall) / self.frame_every as f64
+                    } else {
+                        0.0
+                    },
+                    gap: flow.gap,
+                };
+                last_wall = wall_now;
+                self.each_writer(|w| w.frame(&frame))?;
+                self.each_writer(|w| w.diagnostics(&diag))?;
+            }
+            if step % self.object_every == 0 {
+                let o = self.object_state(&flow);
+                self.each_writer(|w| w.object(&o))?;
+            }
+            let interrupted = self.interrupt.load(Ordering::Relaxed);
+            let at_end = step >= self.end_step;
+            let speed = flow.u[0].hypot(flow.u[1]);
+            let settled = if stop.settle_speed > 0.0 && speed < stop.settle_speed {
+                let since = *slow_since.get_or_insert(t);
+                t - since >= stop.settle_window
+            } else {
+                slow_since = None;
+                false
+            };
+            let out_of_time = stop.wall_time > 0.0 && start.elapsed().as_secs_f64() >= stop.wall_time;
+            let ending = if at_end {
+                Some(Ending::EndTime)
+            } else if settled {
+                Some(Ending::Settled)
+            } else if out_of_time {
+                Some(Ending::WallTime)
+            } else if interrupted {
+                Some(Ending::Interrupted)
+            } else {
+                None
+            };
+            if step % self.checkpoint_every == 0 || ending.is_some() {
+                let c = self.checkpoint();
+                self.each_writer(|w| w.checkpoint(&c))?;
+            }
+            if let Some(e) = ending {
+                return Ok(e);
+            }
+            let d_t_next = params_at(&self.scenario, t + dt).d_t;
+            self.stepper
+                .advance(&p, d_t_next)
+                .map_err(|source| SimError::Step { t, step, source })?;
+            steps += 1;
+            progress(&Progress {
+                t: self.stepper.state.t,
+                t_end,
+                steps,
+                wall: start.elapsed().as_secs_f64(),
+                flow,
+            });
+        }
+    }
+}
