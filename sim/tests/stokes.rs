@@ -1,7 +1,8 @@
 //! Stokes solve: closed forms, manufactured solutions, resistance, free body.
 
 use activenem_sim::geometry::Container;
-use activenem_sim::stokes::resistance_matrix;
+use activenem_sim::mesh::Mesh;
+use activenem_sim::stokes::{Forcing, RigidDof, StokesSolver, WallVelocity, resistance_matrix};
 use std::f64::consts::PI;
 
 #[test]
@@ -29,4 +30,240 @@ fn concentric_drag_and_torque() {
     assert!((m[0][0] - drag).abs() / drag < 1e-10);
     assert!((m[1][1] - drag).abs() / drag < 1e-10);
     assert!((m[2][2] - torque).abs() / torque < 1e-10);
+}
+
+fn print_matrix(m: &[[f64; 3]; 3]) {
+    for row in m {
+        println!("    [{:+.12e} {:+.12e} {:+.12e}]", row[0], row[1], row[2]);
+    }
+}
+
+/// Cholesky succeeds iff symmetric positive definite.
+fn is_pos_def(m: &[[f64; 3]; 3]) -> bool {
+    let mut l = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..=i {
+            let s: f64 = (0..j).map(|k| l[i][k] * l[j][k]).sum();
+            if i == j {
+                let d = m[i][i] - s;
+                if d <= 0.0 {
+                    return false;
+                }
+                l[i][i] = d.sqrt();
+            } else {
+                l[i][j] = (m[i][j] - s) / l[j][j];
+            }
+        }
+    }
+    true
+}
+
+fn check_resistance(ro: f64, coarse: (usize, usize, usize), fine: (usize, usize, usize), tol: f64) {
+    let c = Container::PAPER_CIRCLE;
+    let a = resistance_matrix(c, 1.0, [ro, 0.0], coarse.0, coarse.1, coarse.2, 4.0).unwrap();
+    let b = resistance_matrix(c, 1.0, [ro, 0.0], fine.0, fine.1, fine.2, 4.0).unwrap();
+    println!(
+        "r_o = {ro}: coarse (k, n_theta, n_r) = {coarse:?} dofs {} / fine {fine:?} dofs {}",
+        a.n_dofs, b.n_dofs
+    );
+    print_matrix(&b.matrix);
+    let scale = (0..3).map(|i| b.matrix[i][i].abs()).fold(0.0, f64::max);
+    let mut asym: f64 = 0.0;
+    let mut diff: f64 = 0.0;
+    for i in 0..3 {
+        for j in 0..3 {
+            asym = asym.max((b.matrix[i][j] - b.matrix[j][i]).abs() / scale);
+            let d = b.matrix[i][i].abs().min(b.matrix[j][j].abs());
+            diff = diff.max((b.matrix[i][j] - a.matrix[i][j]).abs() / d);
+        }
+    }
+    println!(
+        "    asymmetry {asym:.2e}, relative change under refinement {diff:.2e}, residual {:.1e}",
+        b.residual
+    );
+    assert!(asym < 1e-12, "asymmetry {asym}");
+    assert!(is_pos_def(&b.matrix) && is_pos_def(&a.matrix));
+    assert!(diff < tol, "r_o={ro}: change {diff}");
+    // mirror symmetry about the x axis: no x-y or x-rotation coupling
+    assert!(b.matrix[0][1].abs() < 1e-10 * scale && b.matrix[0][2].abs() < 1e-10 * scale);
+}
+
+#[test]
+fn resistance_matrix_r03() {
+    check_resistance(0.3, (4, 24, 6), (5, 24, 6), 1e-7);
+}
+
+#[test]
+fn resistance_matrix_r0855() {
+    check_resistance(0.855, (4, 32, 6), (5, 32, 6), 1e-7);
+}
+
+#[test]
+fn resistance_matrix_r095() {
+    check_resistance(0.95, (4, 32, 6), (5, 32, 6), 1e-5);
+}
+
+/// Smooth active forcing: sigma_f = alpha D for D = n n of an angle field,
+/// S = n n n n; `odd` makes the angle field odd in y (mirror symmetric).
+fn active_forcing(xq: &[f64], odd: bool) -> (Vec<f64>, Vec<f64>) {
+    let nq = xq.len() / 2;
+    let mut sv = vec![0.0; 5 * nq];
+    let mut sf = vec![0.0; 3 * nq];
+    for q in 0..nq {
+        let (x, y) = (xq[2 * q], xq[2 * q + 1]);
+        let th = if odd {
+            0.6 * x * y + 0.9 * y
+        } else {
+            0.6 * x * y + 0.9 * y + 0.4 * x + 0.3
+        };
+        let (sn, c) = th.sin_cos();
+        sv[5 * q..5 * q + 5].copy_from_slice(&[
+            c.powi(4),
+            c.powi(3) * sn,
+            c * c * sn * sn,
+            c * sn.powi(3),
+            sn.powi(4),
+        ]);
+        let alpha = -1.5;
+        sf[3 * q..3 * q + 3].copy_from_slice(&[alpha * c * c, alpha * c * sn, alpha * sn * sn]);
+    }
+    (sv, sf)
+}
+
+#[test]
+fn free_object_force_and_torque_vanish() {
+    for c in [
+        Container::PAPER_CIRCLE,
+        Container::PAPER_ELLIPSE,
+        Container::PAPER_SQUARE,
+    ] {
+        let mesh = Mesh::new(c, 1.0, 4, 24, 4, 2.0).unwrap();
+        let mut s = StokesSolver::new(mesh, None, [0.4, -0.3]).unwrap();
+        let (sv, sf) = active_forcing(&s.quadrature_points(), false);
+        s.set_rigid([RigidDof::Free; 3]);
+        s.assemble_and_solve(&Forcing {
+            beta: 0.8,
+            s: Some(&sv),
+            sigma_f: Some(&sf),
+            body: None,
+        })
+        .unwrap();
+        let l = s.loads();
+        let scale = l.active.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let t = l.total();
+        println!(
+            "{c:?}: U = {:?}, active {:?}, pressure {:?}, viscous {:?}, |total|/scale = {:.2e} {:.2e} {:.2e}, residual {:.1e}",
+            s.rigid_velocity(),
+            l.active,
+            l.pressure,
+            l.viscous,
+            t[0].abs() / scale,
+            t[1].abs() / scale,
+            t[2].abs() / scale,
+            s.relative_residual()
+        );
+        assert!(scale > 1e-3);
+        assert_eq!(s.ldlt_fallbacks(), 0);
+        for v in t {
+            assert!(
+                v.abs() < 1e-11 * scale,
+                "{c:?}: total {t:?} vs scale {scale}"
+            );
+        }
+    }
+}
+
+#[test]
+fn mirror_symmetric_forcing_gives_no_transverse_motion() {
+    let mesh = Mesh::new(Container::PAPER_CIRCLE, 1.0, 4, 24, 4, 2.0).unwrap();
+    let mut s = StokesSolver::new(mesh, None, [0.5, 0.0]).unwrap();
+    let (sv, sf) = active_forcing(&s.quadrature_points(), true);
+    s.set_rigid([RigidDof::Free; 3]);
+    s.assemble_and_solve(&Forcing {
+        beta: 0.8,
+        s: Some(&sv),
+        sigma_f: Some(&sf),
+        body: None,
+    })
+    .unwrap();
+    let u = s.rigid_velocity();
+    println!("U = {u:?}");
+    assert!(u[0].abs() > 1e-4);
+    assert!(
+        u[1].abs() < 1e-12 * u[0].abs() && u[2].abs() < 1e-12 * u[0].abs(),
+        "{u:?}"
+    );
+}
+
+#[test]
+fn prescribed_and_free_are_consistent() {
+    // Solve free, then prescribe the resulting velocities: the holding force
+    // must vanish; and a rotating wall drives a concentric object at the
+    // wall's rate (rigid rotation is an exact solution).
+    let mesh = Mesh::new(Container::PAPER_ELLIPSE, 1.0, 4, 24, 4, 2.0).unwrap();
+    let mut s = StokesSolver::new(mesh, None, [0.3, 0.2]).unwrap();
+    let (sv, sf) = active_forcing(&s.quadrature_points(), false);
+    let f = Forcing {
+        beta: 0.8,
+        s: Some(&sv),
+        sigma_f: Some(&sf),
+        body: None,
+    };
+    s.set_rigid([RigidDof::Free; 3]);
+    s.assemble_and_solve(&f).unwrap();
+    let u = s.rigid_velocity();
+    s.set_rigid(u.map(RigidDof::Prescribed));
+    s.assemble_and_solve(&f).unwrap();
+    let t = s.loads().total();
+    let scale = s.loads().active.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    println!("free U = {u:?}; prescribed at U: total load {t:?} (scale {scale:.3e})");
+    for v in t {
+        assert!(v.abs() < 1e-9 * scale);
+    }
+    let mesh = Mesh::new(Container::PAPER_CIRCLE, 1.0, 4, 16, 3, 1.0).unwrap();
+    let mut s = StokesSolver::new(mesh, None, [0.0, 0.0]).unwrap();
+    s.set_wall_velocity(WallVelocity::Rotation(0.7)).unwrap();
+    s.set_rigid([RigidDof::Free; 3]);
+    s.assemble_and_solve(&Forcing::default()).unwrap();
+    let u = s.rigid_velocity();
+    println!("rotating wall: U = {u:?}");
+    assert!((u[2] - 0.7).abs() < 1e-10 && u[0].abs() < 1e-10 && u[1].abs() < 1e-10);
+}
+
+#[test]
+fn ellipse_and_rounded_square_drag_converges() {
+    for c in [Container::PAPER_ELLIPSE, Container::PAPER_SQUARE] {
+        let x_o = [0.35, 0.25];
+        let levels = [(4, 16, 3), (4, 24, 4), (4, 32, 6), (4, 48, 8)];
+        let mut prev: Option<[[f64; 3]; 3]> = None;
+        let mut changes = Vec::new();
+        for &(k, nt, nr) in &levels {
+            let mesh = Mesh::new(c, 1.0, k, nt, nr, 2.0).unwrap();
+            let pts: Vec<f64> = (0..=8).map(|i| -1.0 + i as f64 / 4.0).collect();
+            assert!(mesh.min_jacobian(x_o, &pts) > 0.0);
+            let r = resistance_matrix(c, 1.0, x_o, k, nt, nr, 2.0).unwrap();
+            if let Some(p) = prev {
+                let d = (0..3)
+                    .map(|i| (r.matrix[i][i] - p[i][i]).abs() / r.matrix[i][i])
+                    .fold(0.0, f64::max);
+                changes.push(d);
+            }
+            println!(
+                "{c:?} k={k} nt={nt} nr={nr} dofs={} Rxx={:.12e} Ryy={:.12e} Rtt={:.12e}",
+                r.n_dofs, r.matrix[0][0], r.matrix[1][1], r.matrix[2][2]
+            );
+            prev = Some(r.matrix);
+        }
+        println!("    relative changes {changes:?}");
+        if matches!(c, Container::Ellipse { .. }) {
+            // smooth wall: fast, monotone convergence
+            assert!(changes.windows(2).all(|w| w[1] < w[0]));
+            assert!(*changes.last().unwrap() < 1e-5);
+        } else {
+            // the rounded square's curvature jumps where arcs meet sides: the
+            // map is only C^1 there and convergence is algebraic
+            assert!(changes.iter().all(|&d| d < 1e-2));
+            assert!(changes[changes.len() - 2..].iter().all(|&d| d < 1e-2));
+        }
+    }
 }

@@ -23,8 +23,13 @@ pub struct BenchRow {
     pub assembly_ms: f64,
     /// Numeric LU refactorization, milliseconds (median).
     pub factor_ms: f64,
-    /// Triangular solves + post-processing, milliseconds (median).
+    /// Triangular solves, one refinement step and post-processing,
+    /// milliseconds (median).
     pub solve_ms: f64,
+    /// Relative residual of the last solve.
+    pub residual: f64,
+    /// Times the LDL^T factorization failed its check and LU was used.
+    pub ldlt_fallbacks: usize,
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -85,6 +90,8 @@ pub fn bench_stokes(k: usize, n_theta: usize, n_r: usize, reps: usize) -> Result
         assembly_ms: median(&mut ta),
         factor_ms: median(&mut tf),
         solve_ms: median(&mut ts),
+        residual: s.relative_residual(),
+        ldlt_fallbacks: s.ldlt_fallbacks(),
     })
 }
 

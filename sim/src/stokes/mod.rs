@@ -14,7 +14,8 @@
 //! `s11, s12, s22`; a body force as 2 numbers.
 //!
 //! The sparsity pattern never changes for a mesh: it is analysed once
-//! (COLAMD + symbolic LU), and each solve re-assembles in place (rayon over
+//! (AMD + symbolic LDL^T by default, or COLAMD + symbolic LU), and each solve
+//! re-assembles in place (rayon over
 //! elements into per-element buffers, then a sequential scatter through
 //! precomputed positions), refactors numerically and solves, reusing all
 //! buffers.
@@ -23,18 +24,17 @@
 #![allow(clippy::needless_range_loop)]
 
 mod bench;
+mod linsolve;
 mod resistance;
 
 pub use bench::{BenchRow, bench_stokes, bench_stokes_default};
+pub use linsolve::LinearSolver;
+use linsolve::{LdltState, LuState};
 pub use resistance::{Resistance, resistance_matrix};
 
 use crate::fem::{GEOM_STRIDE, Lagrange1d, Tabulation, gauss_legendre, geometry_record};
 use crate::geometry::Vec2;
 use crate::mesh::{Mesh, MeshError};
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::sparse::linalg::lu::{NumericLu, SymbolicLu, factorize_symbolic_lu};
-use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
-use faer::{Conj, MatMut, Par};
 use rayon::prelude::*;
 
 /// Errors from the Stokes solver.
@@ -180,14 +180,16 @@ pub struct StokesSolver {
     ring0: Vec<f64>, // per angular element reduced matrix + rhs
     rigid_rows: [Vec<usize>; 3],
     rigid_diag: [usize; 3],
-    symbolic: SymbolicLu<usize>,
-    numeric: NumericLu<usize, f64>,
-    factor_buf: MemBuffer,
-    solve_buf: MemBuffer,
+    lu: Option<LuState>,
+    ldlt: Option<LdltState>,
+    method: LinearSolver,
+    factored_with: Option<LinearSolver>,
+    rigid_col_saved: [Vec<f64>; 3],
+    ldlt_fallbacks: usize,
+    last_residual: f64,
     // state
     rigid: [RigidDof; 3],
     assembled_mask: Option<[bool; 3]>,
-    factored: bool,
     wall: WallVelocity,
     wall_values: Vec<f64>,
     node_x: Vec<f64>,
@@ -200,6 +202,7 @@ pub struct StokesSolver {
     loads: ObjectLoads,
     p_shift: f64,
     forcing_copy_beta: f64,
+    refine_steps: usize,
 }
 
 impl std::fmt::Debug for StokesSolver {
@@ -380,17 +383,10 @@ impl StokesSolver {
             }
         }
         let nnz = row_idx.len();
-        let symbolic = {
-            let sym = SymbolicSparseColMatRef::new_checked(
-                n_unknowns, n_unknowns, &col_ptr, None, &row_idx,
-            );
-            factorize_symbolic_lu(sym, Default::default())
-                .map_err(|e| StokesError::Factor(format!("{e:?}")))?
-        };
-        let factor_buf = MemBuffer::new(
-            symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()),
-        );
-        let solve_buf = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(3, Par::Seq));
+        let rigid_col_saved: [Vec<f64>; 3] = std::array::from_fn(|r| {
+            let g = rigid_offset + r;
+            vec![0.0; col_ptr[g + 1] - col_ptr[g]]
+        });
 
         let n_nodes = mesh.n_nodes();
         let mut s = StokesSolver {
@@ -423,13 +419,15 @@ impl StokesSolver {
             ring0: vec![0.0; n_theta * (nred0 * nred0 + nred0)],
             rigid_rows,
             rigid_diag,
-            symbolic,
-            numeric: NumericLu::new(),
-            factor_buf,
-            solve_buf,
+            lu: None,
+            ldlt: None,
+            method: LinearSolver::Ldlt,
+            factored_with: None,
+            rigid_col_saved,
+            ldlt_fallbacks: 0,
+            last_residual: f64::NAN,
             rigid: [RigidDof::Free; 3],
             assembled_mask: None,
-            factored: false,
             wall: WallVelocity::Rotation(0.0),
             wall_values: vec![0.0; 2 * n_ang],
             node_x: vec![0.0; n_nodes],
@@ -441,6 +439,7 @@ impl StokesSolver {
             loads: ObjectLoads::default(),
             p_shift: 0.0,
             forcing_copy_beta: 0.0,
+            refine_steps: 1,
             mesh,
         };
         s.set_position(x_o)?;
@@ -517,7 +516,7 @@ impl StokesSolver {
         let (nx, ny) = (&mut self.node_x, &mut self.node_y);
         self.mesh.node_positions_into(x_o, nx, ny);
         self.update_wall_values();
-        self.factored = false;
+        self.factored_with = None;
         Ok(())
     }
 
@@ -549,6 +548,12 @@ impl StokesSolver {
         self.wall = w;
         self.update_wall_values();
         Ok(())
+    }
+
+    /// Steps of iterative refinement after each solve (default 1; each costs
+    /// one sparse matrix-vector product and one pair of triangular solves).
+    pub fn set_refinement_steps(&mut self, n: usize) {
+        self.refine_steps = n;
     }
 
     /// Choose free or prescribed for each rigid DOF `(U_x, U_y, Omega)`.
@@ -675,9 +680,15 @@ impl StokesSolver {
                 }
             }
         }
-        // Prescribed rigid rows become identity rows.
+        // Prescribed rigid DOFs: save the column (lifted to the right-hand
+        // side at solve time), then make row and column those of the
+        // identity, which keeps the matrix symmetric.
         for r in 0..3 {
             if !self.rigid[r].is_free() {
+                let g = self.rigid_offset + r;
+                let (c0, c1) = (self.col_ptr[g], self.col_ptr[g + 1]);
+                self.rigid_col_saved[r].copy_from_slice(&self.values[c0..c1]);
+                self.values[c0..c1].fill(0.0);
                 for &p in &self.rigid_rows[r] {
                     self.values[p] = 0.0;
                 }
@@ -685,34 +696,128 @@ impl StokesSolver {
             }
         }
         self.assembled_mask = Some(std::array::from_fn(|r| self.rigid[r].is_free()));
-        self.factored = false;
+        self.factored_with = None;
         Ok(())
     }
 
-    /// Numeric LU of the assembled matrix (symbolic analysis reused).
+    /// Choose the sparse direct method (default [`LinearSolver::Ldlt`], which
+    /// falls back to LU by itself if its residual check fails).
+    pub fn set_linear_solver(&mut self, m: LinearSolver) {
+        self.method = m;
+        self.factored_with = None;
+    }
+
+    /// Times the LDL^T path failed its residual check and LU was used.
+    pub fn ldlt_fallbacks(&self) -> usize {
+        self.ldlt_fallbacks
+    }
+
+    /// Relative residual `|A x - b| / |b|` of the last solve (after
+    /// refinement).
+    pub fn relative_residual(&self) -> f64 {
+        self.last_residual
+    }
+
+    fn factor_with(&mut self, m: LinearSolver) -> Result<()> {
+        let n = self.n_unknowns;
+        match m {
+            LinearSolver::Lu => {
+                if self.lu.is_none() {
+                    self.lu = Some(
+                        LuState::new(n, &self.col_ptr, &self.row_idx)
+                            .map_err(StokesError::Factor)?,
+                    );
+                }
+                let lu = self.lu.as_mut().expect("LU state");
+                lu.factor(n, &self.col_ptr, &self.row_idx, &self.values)
+                    .map_err(StokesError::Factor)?;
+            }
+            LinearSolver::Ldlt => {
+                if self.ldlt.is_none() {
+                    let signs: Vec<i8> = (0..n)
+                        .map(|i| if i < self.p_offset { 1 } else { -1 })
+                        .collect();
+                    self.ldlt = Some(
+                        LdltState::new(n, &self.col_ptr, &self.row_idx, signs)
+                            .map_err(StokesError::Factor)?,
+                    );
+                }
+                let mut scale: f64 = 0.0;
+                for c in 0..self.p_offset.min(n) {
+                    for p in self.col_ptr[c]..self.col_ptr[c + 1] {
+                        if self.row_idx[p] == c {
+                            scale = scale.max(self.values[p].abs());
+                        }
+                    }
+                }
+                let st = self.ldlt.as_mut().expect("LDLT state");
+                st.factor(
+                    n,
+                    &self.col_ptr,
+                    &self.row_idx,
+                    &self.values,
+                    scale.max(1e-300),
+                )
+                .map_err(StokesError::Factor)?;
+            }
+        }
+        self.factored_with = Some(m);
+        Ok(())
+    }
+
+    /// Numeric factorization of the assembled matrix (symbolic analysis
+    /// reused).
     pub fn factor(&mut self) -> Result<()> {
         if self.assembled_mask.is_none() {
             return Err(StokesError::NotAssembled);
         }
-        let sym = SymbolicSparseColMatRef::new_checked(
-            self.n_unknowns,
-            self.n_unknowns,
-            &self.col_ptr,
-            None,
-            &self.row_idx,
-        );
-        let mat = SparseColMatRef::new(sym, &self.values);
-        self.symbolic
-            .factorize_numeric_lu(
-                &mut self.numeric,
-                mat,
-                Par::Seq,
-                MemStack::new(&mut self.factor_buf),
-                Default::default(),
-            )
-            .map_err(|e| StokesError::Factor(format!("{e:?}")))?;
-        self.factored = true;
-        Ok(())
+        match self.factor_with(self.method) {
+            Ok(()) => Ok(()),
+            Err(_) if self.method == LinearSolver::Ldlt => {
+                self.ldlt_fallbacks += 1;
+                self.factor_with(LinearSolver::Lu)
+            }
+            Err(e) => Err(e),
+        }
+    }
+
+    fn solve_refined(&mut self, m: LinearSolver) -> f64 {
+        let n = self.n_unknowns;
+        let (x, rest) = self.sol.split_at_mut(n);
+        let (b, d) = rest.split_at_mut(n);
+        let d = &mut d[..n];
+        x.copy_from_slice(b);
+        let mut apply = |v: &mut [f64]| match m {
+            LinearSolver::Lu => self.lu.as_mut().expect("LU").solve(v),
+            LinearSolver::Ldlt => self.ldlt.as_mut().expect("LDLT").solve(v),
+        };
+        apply(x);
+        let bn = b
+            .iter()
+            .map(|v| v * v)
+            .sum::<f64>()
+            .sqrt()
+            .max(f64::MIN_POSITIVE);
+        let steps = self.refine_steps;
+        let mut res = f64::INFINITY;
+        for it in 0..=steps {
+            d.copy_from_slice(b);
+            for c in 0..n {
+                let xc = x[c];
+                for p in self.col_ptr[c]..self.col_ptr[c + 1] {
+                    d[self.row_idx[p]] -= self.values[p] * xc;
+                }
+            }
+            res = d.iter().map(|v| v * v).sum::<f64>().sqrt() / bn;
+            if it == steps || res < 1e-15 {
+                break;
+            }
+            apply(d);
+            for (xi, di) in x.iter_mut().zip(d.iter()) {
+                *xi += di;
+            }
+        }
+        res
     }
 
     /// Solve with the current factorization and prescribed rigid values, then
@@ -722,26 +827,39 @@ impl StokesSolver {
         if self.assembled_mask != Some(mask) {
             return Err(StokesError::NotAssembled);
         }
-        if !self.factored {
+        if self.factored_with.is_none() {
             self.factor()?;
         }
         let n = self.n_unknowns;
-        self.sol[..n].copy_from_slice(&self.rhs);
-        for r in 0..3 {
-            if let RigidDof::Prescribed(v) = self.rigid[r] {
-                self.sol[self.rigid_offset + r] = v;
+        {
+            let b = &mut self.sol[n..2 * n];
+            b.copy_from_slice(&self.rhs);
+            for r in 0..3 {
+                if let RigidDof::Prescribed(v) = self.rigid[r] {
+                    let g = self.rigid_offset + r;
+                    let c0 = self.col_ptr[g];
+                    for p in c0..self.col_ptr[g + 1] {
+                        let row = self.row_idx[p];
+                        if row != g {
+                            b[row] -= self.rigid_col_saved[r][p - c0] * v;
+                        }
+                    }
+                }
+            }
+            for r in 0..3 {
+                if let RigidDof::Prescribed(v) = self.rigid[r] {
+                    b[self.rigid_offset + r] = v;
+                }
             }
         }
-        {
-            let lu = faer::sparse::linalg::lu::LuRef::new_unchecked(&self.symbolic, &self.numeric);
-            let rhs = MatMut::from_column_major_slice_mut(&mut self.sol[..n], n, 1);
-            lu.solve_in_place_with_conj(
-                Conj::No,
-                rhs,
-                Par::Seq,
-                MemStack::new(&mut self.solve_buf),
-            );
+        let m = self.factored_with.expect("factored");
+        let mut res = self.solve_refined(m);
+        if m == LinearSolver::Ldlt && (res.is_nan() || res >= 1e-10) {
+            self.ldlt_fallbacks += 1;
+            self.factor_with(LinearSolver::Lu)?;
+            res = self.solve_refined(LinearSolver::Lu);
         }
+        self.last_residual = res;
         if self.sol[..n].iter().any(|v| !v.is_finite()) {
             return Err(StokesError::NonFinite);
         }
@@ -754,24 +872,6 @@ impl StokesSolver {
         self.assemble(forcing)?;
         self.factor()?;
         self.solve()
-    }
-
-    /// Relative residual `|A x - b| / |b|` of the last solve (diagnostic).
-    pub fn relative_residual(&self) -> f64 {
-        let n = self.n_unknowns;
-        let mut r = self.rhs.clone();
-        for r_ in 0..3 {
-            if let RigidDof::Prescribed(v) = self.rigid[r_] {
-                r[self.rigid_offset + r_] = v;
-            }
-        }
-        let bn = r.iter().map(|v| v * v).sum::<f64>().sqrt();
-        for c in 0..n {
-            for p in self.col_ptr[c]..self.col_ptr[c + 1] {
-                r[self.row_idx[p]] -= self.values[p] * self.sol[c];
-            }
-        }
-        r.iter().map(|v| v * v).sum::<f64>().sqrt() / bn.max(f64::MIN_POSITIVE)
     }
 
     fn postprocess(&mut self) {
