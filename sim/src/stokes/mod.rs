@@ -35,6 +35,8 @@ pub use resistance::{Resistance, resistance_matrix};
 use crate::fem::{GEOM_STRIDE, Lagrange1d, Tabulation, gauss_legendre, geometry_record};
 use crate::geometry::Vec2;
 use crate::mesh::{Mesh, MeshError};
+use faer::linalg::matmul::matmul;
+use faer::{Accum, MatMut, MatRef, Par};
 use rayon::prelude::*;
 
 /// Errors from the Stokes solver.
@@ -175,8 +177,10 @@ pub struct StokesSolver {
     values: Vec<f64>,
     rhs: Vec<f64>,
     sol: Vec<f64>,
-    pos: Vec<u32>,   // per element, stride nfull^2
-    elem: Vec<f64>,  // per element full matrix + rhs, stride nfull^2 + nfull
+    pos: Vec<u32>,  // per element, stride nfull^2
+    elem: Vec<f64>, // per element full matrix + rhs, stride nfull^2 + nfull
+    kscratch: Vec<f64>,
+    per_group: usize,
     ring0: Vec<f64>, // per angular element reduced matrix + rhs
     rigid_rows: [Vec<usize>; 3],
     rigid_diag: [usize; 3],
@@ -416,6 +420,8 @@ impl StokesSolver {
             sol: vec![0.0; 3 * n_unknowns],
             pos,
             elem: vec![0.0; n_el * (nfull * nfull + nfull)],
+            kscratch: vec![0.0; N_GROUPS * kernel_scratch_len(k, nq)],
+            per_group: n_el.div_ceil(N_GROUPS),
             ring0: vec![0.0; n_theta * (nred0 * nred0 + nred0)],
             rigid_rows,
             rigid_diag,
@@ -611,22 +617,29 @@ impl StokesSolver {
             let geom = &self.geom;
             let tv = &self.tab_v;
             let tp = &self.tab_p;
+            let pg = self.per_group;
+            let sl = kernel_scratch_len(k, self.nq);
             self.elem
-                .par_chunks_mut(stride)
+                .par_chunks_mut(stride * pg)
+                .zip(self.kscratch.par_chunks_mut(sl))
                 .enumerate()
-                .for_each(|(e, buf)| {
-                    let rng = e * nq2..(e + 1) * nq2;
-                    element_kernel(
-                        k,
-                        tv,
-                        tp,
-                        &geom[rng.start * GEOM_STRIDE..rng.end * GEOM_STRIDE],
-                        forcing.beta,
-                        forcing.s.map(|s| &s[rng.start * 5..rng.end * 5]),
-                        forcing.sigma_f.map(|s| &s[rng.start * 3..rng.end * 3]),
-                        forcing.body.map(|s| &s[rng.start * 2..rng.end * 2]),
-                        buf,
-                    );
+                .for_each(|(gi, (bufs, scratch))| {
+                    for (el, buf) in bufs.chunks_mut(stride).enumerate() {
+                        let e = gi * pg + el;
+                        let rng = e * nq2..(e + 1) * nq2;
+                        element_kernel(
+                            k,
+                            tv,
+                            tp,
+                            &geom[rng.start * GEOM_STRIDE..rng.end * GEOM_STRIDE],
+                            forcing.beta,
+                            forcing.s.map(|s| &s[rng.start * 5..rng.end * 5]),
+                            forcing.sigma_f.map(|s| &s[rng.start * 3..rng.end * 3]),
+                            forcing.body.map(|s| &s[rng.start * 2..rng.end * 2]),
+                            buf,
+                            scratch,
+                        );
+                    }
                 });
         }
         // Ring-0 reduction to the rigid DOFs.
@@ -1175,6 +1188,7 @@ fn element_kernel(
     sigma: Option<&[f64]>,
     body: Option<&[f64]>,
     buf: &mut [f64],
+    scratch: &mut [f64],
 ) {
     let nbv = (k + 1) * (k + 1);
     let nbp = k * k;
@@ -1184,9 +1198,15 @@ fn element_kernel(
     let (kmat, f) = buf.split_at_mut(nfull * nfull);
     kmat.fill(0.0);
     f.fill(0.0);
+    // Velocity block as one GEMM: K_vv = Bt DB^T with Bt, DB of size
+    // nv x 3 nq2 (column-major), column (q, a) = strain row a of B_q and of
+    // D_q B_q.
+    let ncol = 3 * nq2;
+    let (bt, rest) = scratch.split_at_mut(nv * ncol);
+    let (dbt, rest) = rest.split_at_mut(nv * ncol);
+    let kvv = &mut rest[..nv * nv];
     let mut gx = [0.0; MAX_NB];
     let mut gy = [0.0; MAX_NB];
-    let mut db = [[0.0; 3]; 2 * MAX_NB];
     for q in 0..nq2 {
         let g = &geom[q * GEOM_STRIDE..(q + 1) * GEOM_STRIDE];
         let w = g[6];
@@ -1212,28 +1232,19 @@ fn element_kernel(
                 d[a][b] *= w;
             }
         }
+        let c0 = 3 * q * nv;
         for m in 0..nbv {
             let (x, y) = (gx[m], gy[m]);
-            db[2 * m] = [
-                d[0][0] * x + d[0][2] * y,
-                d[1][0] * x + d[1][2] * y,
-                d[2][0] * x + d[2][2] * y,
-            ];
-            db[2 * m + 1] = [
-                d[0][1] * y + d[0][2] * x,
-                d[1][1] * y + d[1][2] * x,
-                d[2][1] * y + d[2][2] * x,
-            ];
-        }
-        for l in 0..nbv {
-            let (x, y) = (gx[l], gy[l]);
-            let row0 = &mut kmat[(2 * l) * nfull..(2 * l) * nfull + nv];
-            for (b, dbb) in db[..nv].iter().enumerate() {
-                row0[b] += x * dbb[0] + y * dbb[2];
-            }
-            let row1 = &mut kmat[(2 * l + 1) * nfull..(2 * l + 1) * nfull + nv];
-            for (b, dbb) in db[..nv].iter().enumerate() {
-                row1[b] += y * dbb[1] + x * dbb[2];
+            // strain rows of (m, x) = (x, 0, y), of (m, y) = (0, y, x)
+            bt[c0 + 2 * m] = x;
+            bt[c0 + nv + 2 * m] = 0.0;
+            bt[c0 + 2 * nv + 2 * m] = y;
+            bt[c0 + 2 * m + 1] = 0.0;
+            bt[c0 + nv + 2 * m + 1] = y;
+            bt[c0 + 2 * nv + 2 * m + 1] = x;
+            for a in 0..3 {
+                dbt[c0 + a * nv + 2 * m] = d[a][0] * x + d[a][2] * y;
+                dbt[c0 + a * nv + 2 * m + 1] = d[a][1] * y + d[a][2] * x;
             }
         }
         // Pressure coupling: -int psi_m div v.
@@ -1265,7 +1276,27 @@ fn element_kernel(
             }
         }
     }
+    {
+        let lhs = MatRef::from_column_major_slice(&*bt, nv, ncol);
+        let rhs = MatRef::from_column_major_slice(&*dbt, nv, ncol);
+        let dst = MatMut::from_column_major_slice_mut(kvv, nv, nv);
+        matmul(dst, Accum::Replace, lhs, rhs.transpose(), 1.0, Par::Seq);
+    }
+    // K_vv is symmetric up to round-off: column-major = row-major
+    for a in 0..nv {
+        kmat[a * nfull..a * nfull + nv].copy_from_slice(&kvv[a * nv..(a + 1) * nv]);
+    }
 }
+
+/// Scratch length per kernel invocation.
+fn kernel_scratch_len(k: usize, nq: usize) -> usize {
+    let nv = 2 * (k + 1) * (k + 1);
+    2 * nv * 3 * nq * nq + nv * nv
+}
+
+/// Elements are processed in this many contiguous groups, each with its own
+/// scratch (results do not depend on the grouping).
+const N_GROUPS: usize = 8;
 
 /// Reduce a ring-0 element's full system to the layout of its targets:
 /// object velocity DOFs (local nodes with `i = 0`) replaced by the rigid
