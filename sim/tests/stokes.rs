@@ -267,3 +267,69 @@ fn ellipse_and_rounded_square_drag_converges() {
         }
     }
 }
+
+#[test]
+fn moving_object_resolve_is_bitwise_deterministic() {
+    // The time-stepper cycle: move, re-assemble in place, refactor, solve.
+    // Coming back to the same position with the same data gives the same bits.
+    let mesh = Mesh::new(Container::PAPER_ELLIPSE, 1.0, 3, 24, 4, 2.0).unwrap();
+    let mut s = StokesSolver::new(mesh, None, [0.2, 0.1]).unwrap();
+    s.set_rigid([RigidDof::Free; 3]);
+    let solve_at = |s: &mut StokesSolver, x: [f64; 2]| {
+        s.set_position(x).unwrap();
+        let (sv, sf) = active_forcing(&s.quadrature_points(), false);
+        s.assemble_and_solve(&Forcing {
+            beta: 0.8,
+            s: Some(&sv),
+            sigma_f: Some(&sf),
+            body: None,
+        })
+        .unwrap();
+        let mut g = vec![0.0; 4 * s.n_quadrature()];
+        s.fields_at_quadrature(None, None, Some(&mut g));
+        (
+            s.velocity().to_vec(),
+            s.pressure().to_vec(),
+            s.rigid_velocity(),
+            g,
+        )
+    };
+    let a = solve_at(&mut s, [0.2, 0.1]);
+    let b = solve_at(&mut s, [0.5, -0.3]);
+    let c = solve_at(&mut s, [0.2, 0.1]);
+    assert!(a.2 != b.2);
+    assert!(
+        a.0.iter()
+            .zip(&c.0)
+            .all(|(x, y)| x.to_bits() == y.to_bits())
+    );
+    assert!(
+        a.1.iter()
+            .zip(&c.1)
+            .all(|(x, y)| x.to_bits() == y.to_bits())
+    );
+    assert!(
+        a.3.iter()
+            .zip(&c.3)
+            .all(|(x, y)| x.to_bits() == y.to_bits())
+    );
+    assert_eq!(a.2.map(f64::to_bits), c.2.map(f64::to_bits));
+    // pressure has zero mean over the object surface (angular average of the
+    // r = 0 velocity-node values is a GLL quadrature of it)
+    let p = s.pressure_at_velocity_nodes();
+    let n_rad = s.mesh().n_rad();
+    let obj: f64 =
+        (0..s.mesh().n_ang()).map(|a| p[a * n_rad]).sum::<f64>() / s.mesh().n_ang() as f64;
+    let pmax = p.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    println!("object-surface mean pressure (trapezoid on nodes) {obj:.2e}, max |p| {pmax:.2e}");
+    assert!(obj.abs() < 1e-3 * pmax);
+    // the velocity on the object is the rigid motion
+    let u = s.velocity();
+    let (x, y) = s.node_positions();
+    let [ux, uy, om] = c.2;
+    for a in 0..s.mesh().n_ang() {
+        let g = a * n_rad;
+        assert!((u[2 * g] - (ux - om * (y[g] - 0.1))).abs() < 1e-14);
+        assert!((u[2 * g + 1] - (uy + om * (x[g] - 0.2))).abs() < 1e-14);
+    }
+}
