@@ -2,7 +2,9 @@
 
 use activenem_sim::geometry::Container;
 use activenem_sim::mesh::Mesh;
-use activenem_sim::stokes::{Forcing, RigidDof, StokesSolver, WallVelocity, resistance_matrix};
+use activenem_sim::stokes::{
+    Forcing, LinearSolver, RigidDof, StokesSolver, WallVelocity, resistance_matrix,
+};
 use std::f64::consts::PI;
 
 #[test]
@@ -331,5 +333,33 @@ fn moving_object_resolve_is_bitwise_deterministic() {
         let g = a * n_rad;
         assert!((u[2 * g] - (ux - om * (y[g] - 0.1))).abs() < 1e-14);
         assert!((u[2 * g + 1] - (uy + om * (x[g] - 0.2))).abs() < 1e-14);
+    }
+}
+
+#[test]
+fn ldlt_and_lu_agree() {
+    let mesh = Mesh::new(Container::PAPER_SQUARE, 1.0, 3, 24, 4, 2.0).unwrap();
+    let mut s = StokesSolver::new(mesh, None, [0.6, -0.4]).unwrap();
+    let (sv, sf) = active_forcing(&s.quadrature_points(), false);
+    let f = Forcing {
+        beta: 0.8,
+        s: Some(&sv),
+        sigma_f: Some(&sf),
+        body: None,
+    };
+    s.set_rigid([RigidDof::Free; 3]);
+    s.assemble_and_solve(&f).unwrap();
+    let a = s.rigid_velocity();
+    let ra = s.relative_residual();
+    s.set_linear_solver(LinearSolver::Lu);
+    s.assemble_and_solve(&f).unwrap();
+    let b = s.rigid_velocity();
+    println!(
+        "LDLT {a:?} (residual {ra:.1e}) / LU {b:?} (residual {:.1e})",
+        s.relative_residual()
+    );
+    assert_eq!(s.ldlt_fallbacks(), 0);
+    for i in 0..3 {
+        assert!((a[i] - b[i]).abs() < 1e-11 * a.iter().fold(0.0f64, |m, v| m.max(v.abs())));
     }
 }
