@@ -14,7 +14,8 @@
 //! `s11, s12, s22`; a body force as 2 numbers.
 //!
 //! The sparsity pattern never changes for a mesh: it is analysed once
-//! (COLAMD + symbolic LU), and each solve re-assembles in place (rayon over
+//! (AMD + symbolic LDL^T by default, or COLAMD + symbolic LU), and each solve
+//! re-assembles in place (rayon over
 //! elements into per-element buffers, then a sequential scatter through
 //! precomputed positions), refactors numerically and solves, reusing all
 //! buffers.
@@ -23,18 +24,19 @@
 #![allow(clippy::needless_range_loop)]
 
 mod bench;
+mod linsolve;
 mod resistance;
 
 pub use bench::{BenchRow, bench_stokes, bench_stokes_default};
+pub use linsolve::LinearSolver;
+use linsolve::{LdltState, LuState};
 pub use resistance::{Resistance, resistance_matrix};
 
 use crate::fem::{GEOM_STRIDE, Lagrange1d, Tabulation, gauss_legendre, geometry_record};
 use crate::geometry::Vec2;
 use crate::mesh::{Mesh, MeshError};
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::sparse::linalg::lu::{NumericLu, SymbolicLu, factorize_symbolic_lu};
-use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
-use faer::{Conj, MatMut, Par};
+use faer::linalg::matmul::matmul;
+use faer::{Accum, MatMut, MatRef, Par};
 use rayon::prelude::*;
 
 /// Errors from the Stokes solver.
@@ -175,19 +177,23 @@ pub struct StokesSolver {
     values: Vec<f64>,
     rhs: Vec<f64>,
     sol: Vec<f64>,
-    pos: Vec<u32>,   // per element, stride nfull^2
-    elem: Vec<f64>,  // per element full matrix + rhs, stride nfull^2 + nfull
+    pos: Vec<u32>,  // per element, stride nfull^2
+    elem: Vec<f64>, // per element full matrix + rhs, stride nfull^2 + nfull
+    kscratch: Vec<f64>,
+    per_group: usize,
     ring0: Vec<f64>, // per angular element reduced matrix + rhs
     rigid_rows: [Vec<usize>; 3],
     rigid_diag: [usize; 3],
-    symbolic: SymbolicLu<usize>,
-    numeric: NumericLu<usize, f64>,
-    factor_buf: MemBuffer,
-    solve_buf: MemBuffer,
+    lu: Option<LuState>,
+    ldlt: Option<LdltState>,
+    method: LinearSolver,
+    factored_with: Option<LinearSolver>,
+    rigid_col_saved: [Vec<f64>; 3],
+    ldlt_fallbacks: usize,
+    last_residual: f64,
     // state
     rigid: [RigidDof; 3],
     assembled_mask: Option<[bool; 3]>,
-    factored: bool,
     wall: WallVelocity,
     wall_values: Vec<f64>,
     node_x: Vec<f64>,
@@ -200,6 +206,7 @@ pub struct StokesSolver {
     loads: ObjectLoads,
     p_shift: f64,
     forcing_copy_beta: f64,
+    refine_steps: usize,
 }
 
 impl std::fmt::Debug for StokesSolver {
@@ -380,17 +387,10 @@ impl StokesSolver {
             }
         }
         let nnz = row_idx.len();
-        let symbolic = {
-            let sym = SymbolicSparseColMatRef::new_checked(
-                n_unknowns, n_unknowns, &col_ptr, None, &row_idx,
-            );
-            factorize_symbolic_lu(sym, Default::default())
-                .map_err(|e| StokesError::Factor(format!("{e:?}")))?
-        };
-        let factor_buf = MemBuffer::new(
-            symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()),
-        );
-        let solve_buf = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(3, Par::Seq));
+        let rigid_col_saved: [Vec<f64>; 3] = std::array::from_fn(|r| {
+            let g = rigid_offset + r;
+            vec![0.0; col_ptr[g + 1] - col_ptr[g]]
+        });
 
         let n_nodes = mesh.n_nodes();
         let mut s = StokesSolver {
@@ -420,16 +420,20 @@ impl StokesSolver {
             sol: vec![0.0; 3 * n_unknowns],
             pos,
             elem: vec![0.0; n_el * (nfull * nfull + nfull)],
+            kscratch: vec![0.0; N_GROUPS * kernel_scratch_len(k, nq)],
+            per_group: n_el.div_ceil(N_GROUPS),
             ring0: vec![0.0; n_theta * (nred0 * nred0 + nred0)],
             rigid_rows,
             rigid_diag,
-            symbolic,
-            numeric: NumericLu::new(),
-            factor_buf,
-            solve_buf,
+            lu: None,
+            ldlt: None,
+            method: LinearSolver::Ldlt,
+            factored_with: None,
+            rigid_col_saved,
+            ldlt_fallbacks: 0,
+            last_residual: f64::NAN,
             rigid: [RigidDof::Free; 3],
             assembled_mask: None,
-            factored: false,
             wall: WallVelocity::Rotation(0.0),
             wall_values: vec![0.0; 2 * n_ang],
             node_x: vec![0.0; n_nodes],
@@ -441,6 +445,7 @@ impl StokesSolver {
             loads: ObjectLoads::default(),
             p_shift: 0.0,
             forcing_copy_beta: 0.0,
+            refine_steps: 1,
             mesh,
         };
         s.set_position(x_o)?;
@@ -517,7 +522,7 @@ impl StokesSolver {
         let (nx, ny) = (&mut self.node_x, &mut self.node_y);
         self.mesh.node_positions_into(x_o, nx, ny);
         self.update_wall_values();
-        self.factored = false;
+        self.factored_with = None;
         Ok(())
     }
 
@@ -549,6 +554,12 @@ impl StokesSolver {
         self.wall = w;
         self.update_wall_values();
         Ok(())
+    }
+
+    /// Steps of iterative refinement after each solve (default 1; each costs
+    /// one sparse matrix-vector product and one pair of triangular solves).
+    pub fn set_refinement_steps(&mut self, n: usize) {
+        self.refine_steps = n;
     }
 
     /// Choose free or prescribed for each rigid DOF `(U_x, U_y, Omega)`.
@@ -606,22 +617,29 @@ impl StokesSolver {
             let geom = &self.geom;
             let tv = &self.tab_v;
             let tp = &self.tab_p;
+            let pg = self.per_group;
+            let sl = kernel_scratch_len(k, self.nq);
             self.elem
-                .par_chunks_mut(stride)
+                .par_chunks_mut(stride * pg)
+                .zip(self.kscratch.par_chunks_mut(sl))
                 .enumerate()
-                .for_each(|(e, buf)| {
-                    let rng = e * nq2..(e + 1) * nq2;
-                    element_kernel(
-                        k,
-                        tv,
-                        tp,
-                        &geom[rng.start * GEOM_STRIDE..rng.end * GEOM_STRIDE],
-                        forcing.beta,
-                        forcing.s.map(|s| &s[rng.start * 5..rng.end * 5]),
-                        forcing.sigma_f.map(|s| &s[rng.start * 3..rng.end * 3]),
-                        forcing.body.map(|s| &s[rng.start * 2..rng.end * 2]),
-                        buf,
-                    );
+                .for_each(|(gi, (bufs, scratch))| {
+                    for (el, buf) in bufs.chunks_mut(stride).enumerate() {
+                        let e = gi * pg + el;
+                        let rng = e * nq2..(e + 1) * nq2;
+                        element_kernel(
+                            k,
+                            tv,
+                            tp,
+                            &geom[rng.start * GEOM_STRIDE..rng.end * GEOM_STRIDE],
+                            forcing.beta,
+                            forcing.s.map(|s| &s[rng.start * 5..rng.end * 5]),
+                            forcing.sigma_f.map(|s| &s[rng.start * 3..rng.end * 3]),
+                            forcing.body.map(|s| &s[rng.start * 2..rng.end * 2]),
+                            buf,
+                            scratch,
+                        );
+                    }
                 });
         }
         // Ring-0 reduction to the rigid DOFs.
@@ -675,9 +693,15 @@ impl StokesSolver {
                 }
             }
         }
-        // Prescribed rigid rows become identity rows.
+        // Prescribed rigid DOFs: save the column (lifted to the right-hand
+        // side at solve time), then make row and column those of the
+        // identity, which keeps the matrix symmetric.
         for r in 0..3 {
             if !self.rigid[r].is_free() {
+                let g = self.rigid_offset + r;
+                let (c0, c1) = (self.col_ptr[g], self.col_ptr[g + 1]);
+                self.rigid_col_saved[r].copy_from_slice(&self.values[c0..c1]);
+                self.values[c0..c1].fill(0.0);
                 for &p in &self.rigid_rows[r] {
                     self.values[p] = 0.0;
                 }
@@ -685,34 +709,128 @@ impl StokesSolver {
             }
         }
         self.assembled_mask = Some(std::array::from_fn(|r| self.rigid[r].is_free()));
-        self.factored = false;
+        self.factored_with = None;
         Ok(())
     }
 
-    /// Numeric LU of the assembled matrix (symbolic analysis reused).
+    /// Choose the sparse direct method (default [`LinearSolver::Ldlt`], which
+    /// falls back to LU by itself if its residual check fails).
+    pub fn set_linear_solver(&mut self, m: LinearSolver) {
+        self.method = m;
+        self.factored_with = None;
+    }
+
+    /// Times the LDL^T path failed its residual check and LU was used.
+    pub fn ldlt_fallbacks(&self) -> usize {
+        self.ldlt_fallbacks
+    }
+
+    /// Relative residual `|A x - b| / |b|` of the last solve (after
+    /// refinement).
+    pub fn relative_residual(&self) -> f64 {
+        self.last_residual
+    }
+
+    fn factor_with(&mut self, m: LinearSolver) -> Result<()> {
+        let n = self.n_unknowns;
+        match m {
+            LinearSolver::Lu => {
+                if self.lu.is_none() {
+                    self.lu = Some(
+                        LuState::new(n, &self.col_ptr, &self.row_idx)
+                            .map_err(StokesError::Factor)?,
+                    );
+                }
+                let lu = self.lu.as_mut().expect("LU state");
+                lu.factor(n, &self.col_ptr, &self.row_idx, &self.values)
+                    .map_err(StokesError::Factor)?;
+            }
+            LinearSolver::Ldlt => {
+                if self.ldlt.is_none() {
+                    let signs: Vec<i8> = (0..n)
+                        .map(|i| if i < self.p_offset { 1 } else { -1 })
+                        .collect();
+                    self.ldlt = Some(
+                        LdltState::new(n, &self.col_ptr, &self.row_idx, signs)
+                            .map_err(StokesError::Factor)?,
+                    );
+                }
+                let mut scale: f64 = 0.0;
+                for c in 0..self.p_offset.min(n) {
+                    for p in self.col_ptr[c]..self.col_ptr[c + 1] {
+                        if self.row_idx[p] == c {
+                            scale = scale.max(self.values[p].abs());
+                        }
+                    }
+                }
+                let st = self.ldlt.as_mut().expect("LDLT state");
+                st.factor(
+                    n,
+                    &self.col_ptr,
+                    &self.row_idx,
+                    &self.values,
+                    scale.max(1e-300),
+                )
+                .map_err(StokesError::Factor)?;
+            }
+        }
+        self.factored_with = Some(m);
+        Ok(())
+    }
+
+    /// Numeric factorization of the assembled matrix (symbolic analysis
+    /// reused).
     pub fn factor(&mut self) -> Result<()> {
         if self.assembled_mask.is_none() {
             return Err(StokesError::NotAssembled);
         }
-        let sym = SymbolicSparseColMatRef::new_checked(
-            self.n_unknowns,
-            self.n_unknowns,
-            &self.col_ptr,
-            None,
-            &self.row_idx,
-        );
-        let mat = SparseColMatRef::new(sym, &self.values);
-        self.symbolic
-            .factorize_numeric_lu(
-                &mut self.numeric,
-                mat,
-                Par::Seq,
-                MemStack::new(&mut self.factor_buf),
-                Default::default(),
-            )
-            .map_err(|e| StokesError::Factor(format!("{e:?}")))?;
-        self.factored = true;
-        Ok(())
+        match self.factor_with(self.method) {
+            Ok(()) => Ok(()),
+            Err(_) if self.method == LinearSolver::Ldlt => {
+                self.ldlt_fallbacks += 1;
+                self.factor_with(LinearSolver::Lu)
+            }
+            Err(e) => Err(e),
+        }
+    }
+
+    fn solve_refined(&mut self, m: LinearSolver) -> f64 {
+        let n = self.n_unknowns;
+        let (x, rest) = self.sol.split_at_mut(n);
+        let (b, d) = rest.split_at_mut(n);
+        let d = &mut d[..n];
+        x.copy_from_slice(b);
+        let mut apply = |v: &mut [f64]| match m {
+            LinearSolver::Lu => self.lu.as_mut().expect("LU").solve(v),
+            LinearSolver::Ldlt => self.ldlt.as_mut().expect("LDLT").solve(v),
+        };
+        apply(x);
+        let bn = b
+            .iter()
+            .map(|v| v * v)
+            .sum::<f64>()
+            .sqrt()
+            .max(f64::MIN_POSITIVE);
+        let steps = self.refine_steps;
+        let mut res = f64::INFINITY;
+        for it in 0..=steps {
+            d.copy_from_slice(b);
+            for c in 0..n {
+                let xc = x[c];
+                for p in self.col_ptr[c]..self.col_ptr[c + 1] {
+                    d[self.row_idx[p]] -= self.values[p] * xc;
+                }
+            }
+            res = d.iter().map(|v| v * v).sum::<f64>().sqrt() / bn;
+            if it == steps || res < 1e-15 {
+                break;
+            }
+            apply(d);
+            for (xi, di) in x.iter_mut().zip(d.iter()) {
+                *xi += di;
+            }
+        }
+        res
     }
 
     /// Solve with the current factorization and prescribed rigid values, then
@@ -722,26 +840,39 @@ impl StokesSolver {
         if self.assembled_mask != Some(mask) {
             return Err(StokesError::NotAssembled);
         }
-        if !self.factored {
+        if self.factored_with.is_none() {
             self.factor()?;
         }
         let n = self.n_unknowns;
-        self.sol[..n].copy_from_slice(&self.rhs);
-        for r in 0..3 {
-            if let RigidDof::Prescribed(v) = self.rigid[r] {
-                self.sol[self.rigid_offset + r] = v;
+        {
+            let b = &mut self.sol[n..2 * n];
+            b.copy_from_slice(&self.rhs);
+            for r in 0..3 {
+                if let RigidDof::Prescribed(v) = self.rigid[r] {
+                    let g = self.rigid_offset + r;
+                    let c0 = self.col_ptr[g];
+                    for p in c0..self.col_ptr[g + 1] {
+                        let row = self.row_idx[p];
+                        if row != g {
+                            b[row] -= self.rigid_col_saved[r][p - c0] * v;
+                        }
+                    }
+                }
+            }
+            for r in 0..3 {
+                if let RigidDof::Prescribed(v) = self.rigid[r] {
+                    b[self.rigid_offset + r] = v;
+                }
             }
         }
-        {
-            let lu = faer::sparse::linalg::lu::LuRef::new_unchecked(&self.symbolic, &self.numeric);
-            let rhs = MatMut::from_column_major_slice_mut(&mut self.sol[..n], n, 1);
-            lu.solve_in_place_with_conj(
-                Conj::No,
-                rhs,
-                Par::Seq,
-                MemStack::new(&mut self.solve_buf),
-            );
+        let m = self.factored_with.expect("factored");
+        let mut res = self.solve_refined(m);
+        if m == LinearSolver::Ldlt && (res.is_nan() || res >= 1e-10) {
+            self.ldlt_fallbacks += 1;
+            self.factor_with(LinearSolver::Lu)?;
+            res = self.solve_refined(LinearSolver::Lu);
         }
+        self.last_residual = res;
         if self.sol[..n].iter().any(|v| !v.is_finite()) {
             return Err(StokesError::NonFinite);
         }
@@ -754,24 +885,6 @@ impl StokesSolver {
         self.assemble(forcing)?;
         self.factor()?;
         self.solve()
-    }
-
-    /// Relative residual `|A x - b| / |b|` of the last solve (diagnostic).
-    pub fn relative_residual(&self) -> f64 {
-        let n = self.n_unknowns;
-        let mut r = self.rhs.clone();
-        for r_ in 0..3 {
-            if let RigidDof::Prescribed(v) = self.rigid[r_] {
-                r[self.rigid_offset + r_] = v;
-            }
-        }
-        let bn = r.iter().map(|v| v * v).sum::<f64>().sqrt();
-        for c in 0..n {
-            for p in self.col_ptr[c]..self.col_ptr[c + 1] {
-                r[self.row_idx[p]] -= self.values[p] * self.sol[c];
-            }
-        }
-        r.iter().map(|v| v * v).sum::<f64>().sqrt() / bn.max(f64::MIN_POSITIVE)
     }
 
     fn postprocess(&mut self) {
@@ -1075,6 +1188,7 @@ fn element_kernel(
     sigma: Option<&[f64]>,
     body: Option<&[f64]>,
     buf: &mut [f64],
+    scratch: &mut [f64],
 ) {
     let nbv = (k + 1) * (k + 1);
     let nbp = k * k;
@@ -1084,9 +1198,15 @@ fn element_kernel(
     let (kmat, f) = buf.split_at_mut(nfull * nfull);
     kmat.fill(0.0);
     f.fill(0.0);
+    // Velocity block as one GEMM: K_vv = Bt DB^T with Bt, DB of size
+    // nv x 3 nq2 (column-major), column (q, a) = strain row a of B_q and of
+    // D_q B_q.
+    let ncol = 3 * nq2;
+    let (bt, rest) = scratch.split_at_mut(nv * ncol);
+    let (dbt, rest) = rest.split_at_mut(nv * ncol);
+    let kvv = &mut rest[..nv * nv];
     let mut gx = [0.0; MAX_NB];
     let mut gy = [0.0; MAX_NB];
-    let mut db = [[0.0; 3]; 2 * MAX_NB];
     for q in 0..nq2 {
         let g = &geom[q * GEOM_STRIDE..(q + 1) * GEOM_STRIDE];
         let w = g[6];
@@ -1112,28 +1232,19 @@ fn element_kernel(
                 d[a][b] *= w;
             }
         }
+        let c0 = 3 * q * nv;
         for m in 0..nbv {
             let (x, y) = (gx[m], gy[m]);
-            db[2 * m] = [
-                d[0][0] * x + d[0][2] * y,
-                d[1][0] * x + d[1][2] * y,
-                d[2][0] * x + d[2][2] * y,
-            ];
-            db[2 * m + 1] = [
-                d[0][1] * y + d[0][2] * x,
-                d[1][1] * y + d[1][2] * x,
-                d[2][1] * y + d[2][2] * x,
-            ];
-        }
-        for l in 0..nbv {
-            let (x, y) = (gx[l], gy[l]);
-            let row0 = &mut kmat[(2 * l) * nfull..(2 * l) * nfull + nv];
-            for (b, dbb) in db[..nv].iter().enumerate() {
-                row0[b] += x * dbb[0] + y * dbb[2];
-            }
-            let row1 = &mut kmat[(2 * l + 1) * nfull..(2 * l + 1) * nfull + nv];
-            for (b, dbb) in db[..nv].iter().enumerate() {
-                row1[b] += y * dbb[1] + x * dbb[2];
+            // strain rows of (m, x) = (x, 0, y), of (m, y) = (0, y, x)
+            bt[c0 + 2 * m] = x;
+            bt[c0 + nv + 2 * m] = 0.0;
+            bt[c0 + 2 * nv + 2 * m] = y;
+            bt[c0 + 2 * m + 1] = 0.0;
+            bt[c0 + nv + 2 * m + 1] = y;
+            bt[c0 + 2 * nv + 2 * m + 1] = x;
+            for a in 0..3 {
+                dbt[c0 + a * nv + 2 * m] = d[a][0] * x + d[a][2] * y;
+                dbt[c0 + a * nv + 2 * m + 1] = d[a][1] * y + d[a][2] * x;
             }
         }
         // Pressure coupling: -int psi_m div v.
@@ -1165,7 +1276,27 @@ fn element_kernel(
             }
         }
     }
+    {
+        let lhs = MatRef::from_column_major_slice(&*bt, nv, ncol);
+        let rhs = MatRef::from_column_major_slice(&*dbt, nv, ncol);
+        let dst = MatMut::from_column_major_slice_mut(kvv, nv, nv);
+        matmul(dst, Accum::Replace, lhs, rhs.transpose(), 1.0, Par::Seq);
+    }
+    // K_vv is symmetric up to round-off: column-major = row-major
+    for a in 0..nv {
+        kmat[a * nfull..a * nfull + nv].copy_from_slice(&kvv[a * nv..(a + 1) * nv]);
+    }
 }
+
+/// Scratch length per kernel invocation.
+fn kernel_scratch_len(k: usize, nq: usize) -> usize {
+    let nv = 2 * (k + 1) * (k + 1);
+    2 * nv * 3 * nq * nq + nv * nv
+}
+
+/// Elements are processed in this many contiguous groups, each with its own
+/// scratch (results do not depend on the grouping).
+const N_GROUPS: usize = 8;
 
 /// Reduce a ring-0 element's full system to the layout of its targets:
 /// object velocity DOFs (local nodes with `i = 0`) replaced by the rigid
