@@ -2,6 +2,7 @@
 
 mod check;
 mod run;
+mod sim;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -40,19 +41,9 @@ enum Command {
     /// Run every stage on a scenario into one run folder (run.mcap, tables,
     /// report). With no SCENARIO, runs the embedded default scenario.
     Run(run::RunArgs),
-    /// Simulate a scenario into run.mcap (the solver stage).
-    Sim {
-        /// Scenario file (TOML).
-        scenario: PathBuf,
-        /// Output directory [default: out/<scenario name>].
-        #[arg(short, long, value_name = "DIR")]
-        output: Option<PathBuf>,
-        /// Continue a run from its run.mcap (or checkpoint), bit for bit.
-        #[arg(long, value_name = "RUN.MCAP")]
-        resume: Option<PathBuf>,
-        #[command(flatten)]
-        scenario_args: ScenarioArgs,
-    },
+    /// Simulate a scenario into run.mcap (the solver stage), with a progress
+    /// bar; Ctrl-C writes a checkpoint, closes the file and exits with 130.
+    Sim(sim::SimArgs),
     /// Find and follow the +-1/2 defects and m_o in a recording; writes the
     /// object, defects, tracks and events tables (Parquet).
     Track {
@@ -111,7 +102,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Run(args) => run::run(args),
         Command::Check(args) => check::check(args),
-        Command::Sim { .. } => not_built("sim", 10),
+        Command::Sim(args) => sim::sim(args),
         Command::Track { .. } => not_built("track", 5),
         Command::Analyze { .. } => not_built("analyze", 6),
         Command::View { .. } => not_built("view", 7),

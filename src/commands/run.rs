@@ -1,12 +1,7 @@
 //! `activenem run`: every stage on one scenario, into one run folder.
 
-use super::{DEFAULT_SCENARIO, ScenarioArgs};
-use activenem_schemas::SCHEMA_VERSION;
-use activenem_schemas::mesh::MeshTopology;
-use activenem_schemas::proto;
-use activenem_schemas::recording::RecordingWriter;
-use activenem_schemas::scenario::Scenario;
-use anyhow::{Context, bail};
+use super::{ScenarioArgs, sim};
+use anyhow::bail;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -28,31 +23,16 @@ pub struct RunArgs {
     pub scenario_args: ScenarioArgs,
 }
 
-/// The stages `run` chains, and whether each is built in this version.
-const STAGES: &[(&str, bool, &str)] = &[
-    (
-        "check",
-        true,
-        "scenario parsed and validated; scenario.toml written",
-    ),
-    (
-        "record",
-        true,
-        "run.mcap with the config and the mesh topology",
-    ),
-    ("sim", false, "time stepping (issue 10)"),
-    ("track", false, "defect tables (issue 5)"),
-    ("analyze", false, "outcome labels and report (issue 6)"),
+/// The stages `run` chains that are not built yet.
+const NOT_BUILT_STAGES: &[(&str, &str)] = &[
+    ("track", "defect tables (issue 5)"),
+    ("analyze", "outcome labels and report (issue 6)"),
 ];
 
-/// Loads the scenario, writes the run folder, runs the stages built so far.
+/// Loads the scenario, simulates it into the run folder, runs the stages
+/// built so far.
 pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
-    let sets = &args.scenario_args.sets;
-    let scenario = match &args.scenario {
-        Some(path) => Scenario::from_file(path, sets)?,
-        None => Scenario::from_toml_str(DEFAULT_SCENARIO, sets)
-            .context("the embedded default scenario")?,
-    };
+    let scenario = sim::load_scenario(args.scenario.as_deref(), &args.scenario_args.sets, None)?;
     let dir = args
         .output
         .clone()
@@ -64,41 +44,22 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
             mcap_path.display()
         );
     }
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let resolved = scenario.to_toml();
-    std::fs::write(dir.join("scenario.toml"), &resolved)
-        .with_context(|| format!("writing {}", dir.join("scenario.toml").display()))?;
-
-    let config = proto::RunConfig {
-        schema_version: SCHEMA_VERSION,
-        code_version: env!("CARGO_PKG_VERSION").into(),
-        scenario_toml: resolved,
-        scenario_name: scenario.name.clone(),
-    };
     let d = &scenario.discretisation;
-    let topology = MeshTopology::o_grid(d.k, d.n_theta, d.n_r);
-    let mut writer = RecordingWriter::create(&mcap_path, &config)?;
-    writer.write_topology(&topology.to_proto(
-        &scenario.container().describe(),
-        scenario.geometry.object_radius,
-    ))?;
-    writer.finish()?;
-
     println!("run folder: {}", dir.display());
     println!(
-        "scenario:   {} ({} nodes, k = {}, {} x {} elements)",
-        scenario.name,
-        topology.n_nodes(),
-        d.k,
-        d.n_theta,
-        d.n_r
+        "scenario:   {} (k = {}, {} x {} elements, dt = {}, t_end = {})",
+        scenario.name, d.k, d.n_theta, d.n_r, d.dt, scenario.run.t_end
     );
-    for (stage, built, what) in STAGES {
-        println!(
-            "  {:<8} {}  {what}",
-            stage,
-            if *built { "done     " } else { "not built" }
-        );
+    let start = std::time::Instant::now();
+    let report = sim::simulate(scenario, &dir, None)?;
+    println!(
+        "  sim      done       {} ({:?}, {:.1} s)",
+        report.mcap.display(),
+        report.ending,
+        start.elapsed().as_secs_f64()
+    );
+    for (stage, what) in NOT_BUILT_STAGES {
+        println!("  {stage:<8} not built  {what}");
     }
-    Ok(ExitCode::SUCCESS)
+    Ok(sim::exit_code(report.ending))
 }

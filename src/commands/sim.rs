@@ -1,0 +1,196 @@
+//! `activenem sim`: simulate a scenario into `run.mcap`, with a progress
+//! bar, Ctrl-C handling (checkpoint, closed file, exit 130) and resume.
+
+use super::{DEFAULT_SCENARIO, ScenarioArgs};
+use activenem_schemas::SCHEMA_VERSION;
+use activenem_schemas::mesh::MeshTopology;
+use activenem_schemas::proto;
+use activenem_schemas::recording::{Recording, RecordingWriter};
+use activenem_schemas::scenario::Scenario;
+use activenem_sim::simulation::{Ending, McapWriter, Simulation};
+use anyhow::{Context, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::Ordering;
+
+/// Arguments of `activenem sim`.
+#[derive(Debug, clap::Args)]
+pub struct SimArgs {
+    /// Scenario file (TOML) [default: the embedded default; with --resume,
+    /// the scenario recorded in the file].
+    pub scenario: Option<PathBuf>,
+    /// Run folder [default: out/<scenario name>, or the resumed file's folder].
+    #[arg(short, long, value_name = "DIR")]
+    pub output: Option<PathBuf>,
+    /// Continue the run recorded in RUN.MCAP from its last checkpoint; the
+    /// continuation is bit-for-bit what an uninterrupted run computes. Use
+    /// `--set run.t_end=...` to run longer.
+    #[arg(long, value_name = "RUN.MCAP")]
+    pub resume: Option<PathBuf>,
+    /// Replace an existing run.mcap in the run folder.
+    #[arg(long)]
+    pub force: bool,
+    #[command(flatten)]
+    pub scenario_args: ScenarioArgs,
+}
+
+/// The run config message of a scenario.
+pub fn run_config(s: &Scenario) -> proto::RunConfig {
+    proto::RunConfig {
+        schema_version: SCHEMA_VERSION,
+        code_version: env!("CARGO_PKG_VERSION").into(),
+        scenario_toml: s.to_toml(),
+        scenario_name: s.name.clone(),
+    }
+}
+
+/// Creates `path` with the config and the mesh topology of `s`.
+pub fn start_recording(path: &Path, s: &Scenario) -> anyhow::Result<RecordingWriter> {
+    let d = &s.discretisation;
+    let topology = MeshTopology::o_grid(d.k, d.n_theta, d.n_r);
+    let mut w = RecordingWriter::create(path, &run_config(s))?;
+    w.write_topology(&topology.to_proto(&s.container().describe(), s.geometry.object_radius))?;
+    Ok(w)
+}
+
+/// What `simulate` did.
+#[derive(Debug)]
+pub struct SimReport {
+    /// The recording written.
+    pub mcap: PathBuf,
+    /// How the run ended.
+    pub ending: Ending,
+}
+
+/// Simulates `scenario` into `dir/run.mcap` (optionally resuming `resume`).
+/// The file is complete and readable whatever happens.
+pub fn simulate(
+    scenario: Scenario,
+    dir: &Path,
+    resume: Option<&Recording>,
+) -> anyhow::Result<SimReport> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    std::fs::write(dir.join("scenario.toml"), scenario.to_toml())
+        .with_context(|| format!("writing {}", dir.join("scenario.toml").display()))?;
+    let mcap = dir.join("run.mcap");
+    let partial = dir.join("run.mcap.partial");
+    let mut sim = Simulation::new(scenario.clone())?;
+    let mut writer = start_recording(&partial, &scenario)?;
+    if let Some(rec) = resume {
+        let ck = rec
+            .last_checkpoint
+            .as_ref()
+            .with_context(|| format!("{} holds no checkpoint to resume from", rec.path.display()))?;
+        sim.restore(ck)?;
+        for f in rec.frames() {
+            let f = f?;
+            if f.step < ck.step {
+                writer.write_frame(&f)?;
+            }
+        }
+        for o in rec.objects.iter().filter(|o| o.step < ck.step) {
+            writer.write_object(o)?;
+        }
+        for d in rec.diagnostics.iter().filter(|d| d.step < ck.step) {
+            writer.write_diagnostics(d)?;
+        }
+        eprintln!(
+            "resuming {} from its checkpoint at t = {} (step {})",
+            rec.path.display(),
+            ck.t,
+            ck.step
+        );
+    }
+    sim.add_writer(Box::new(McapWriter::new(writer)));
+    let flag = sim.interrupt_flag();
+    // A second handler cannot be installed in one process: ignore that case.
+    let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
+
+    let dt = scenario.discretisation.dt;
+    let t_end = scenario.run.t_end;
+    let bar = ProgressBar::new((t_end / dt).round() as u64);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:30} t = {msg} ({per_sec}, eta {eta})",
+        )
+        .expect("a valid template"),
+    );
+    bar.set_position(sim.stepper.state.step);
+    let result = sim.run(|p| {
+        if p.steps % 10 == 0 {
+            bar.set_position((p.t / dt).round() as u64);
+            bar.set_message(format!(
+                "{:.2} / {t_end}  |U| {:.2e}  lam1 [{:.3}, {:.3}]",
+                p.t,
+                p.flow.u[0].hypot(p.flow.u[1]),
+                p.flow.lam1_min,
+                p.flow.lam1_max
+            ));
+        }
+    });
+    bar.finish_and_clear();
+    // the partial file is complete (writers are finished in every case)
+    std::fs::rename(&partial, &mcap)
+        .with_context(|| format!("moving {} to {}", partial.display(), mcap.display()))?;
+    let ending = result.with_context(|| {
+        format!(
+            "the simulation stopped; {} is complete up to that point",
+            mcap.display()
+        )
+    })?;
+    Ok(SimReport { mcap, ending })
+}
+
+/// Loads the scenario for `sim`/`run`: a file, the embedded default, or the
+/// one recorded in a resumed file.
+pub fn load_scenario(
+    file: Option<&Path>,
+    sets: &[String],
+    resume: Option<&Recording>,
+) -> anyhow::Result<Scenario> {
+    Ok(match (file, resume) {
+        (Some(path), _) => Scenario::from_file(path, sets)?,
+        (None, Some(rec)) => Scenario::from_toml_str(&rec.config.scenario_toml, sets)
+            .with_context(|| format!("the scenario recorded in {}", rec.path.display()))?,
+        (None, None) => Scenario::from_toml_str(DEFAULT_SCENARIO, sets)
+            .context("the embedded default scenario")?,
+    })
+}
+
+/// Exit code for an ending: 0, or 130 after Ctrl-C.
+pub fn exit_code(ending: Ending) -> ExitCode {
+    match ending {
+        Ending::Interrupted => ExitCode::from(130),
+        _ => ExitCode::SUCCESS,
+    }
+}
+
+/// `activenem sim`.
+pub fn sim(args: SimArgs) -> anyhow::Result<ExitCode> {
+    let resume = match &args.resume {
+        Some(p) => {
+            let rec = Recording::open(p)?;
+            for w in &rec.warnings {
+                eprintln!("warning: {w}");
+            }
+            Some(rec)
+        }
+        None => None,
+    };
+    let scenario = load_scenario(args.scenario.as_deref(), &args.scenario_args.sets, resume.as_ref())?;
+    let dir = match (&args.output, &args.resume) {
+        (Some(d), _) => d.clone(),
+        (None, Some(p)) => p.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf),
+        (None, None) => PathBuf::from("out").join(&scenario.name),
+    };
+    if dir.join("run.mcap").exists() && !args.force && resume.is_none() {
+        bail!(
+            "{} already exists; pass --force to replace it, or -o another folder",
+            dir.join("run.mcap").display()
+        );
+    }
+    let report = simulate(scenario, &dir, resume.as_ref())?;
+    eprintln!("{}: {:?}", report.mcap.display(), report.ending);
+    Ok(exit_code(report.ending))
+}
