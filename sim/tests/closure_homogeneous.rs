@@ -104,6 +104,19 @@ fn ordered_equilibria_match_quadrature() {
         };
         let r = homogeneous::rhs(&Bingham::default(), 0.5 + 0.5 * s, 0.0, eq.b_star, &p).unwrap();
         assert!(r.d11.abs() < 1e-13, "residual {}", r.d11);
+        // the order growth rate is d(ds/dt)/ds there (ds/dt = 2 dD11/dt)
+        let h = 1e-6 * s.min(1.0 - s);
+        let f = |sv: f64| {
+            2.0 * homogeneous::rhs(&Bingham::default(), 0.5 + 0.5 * sv, 0.0, eq.b_star, &p)
+                .unwrap()
+                .d11
+        };
+        let fd = (f(s + h) - f(s - h)) / (2.0 * h);
+        assert!(
+            (fd - eq.order_growth_rate).abs() < 1e-5 * eq.order_growth_rate.abs(),
+            "rate {fd} vs {}",
+            eq.order_growth_rate
+        );
     }
     // zeta = 1: a run relaxes to it, at the predicted rate
     let zeta = 1.0;

@@ -22,6 +22,10 @@ pub struct BenchRow {
     pub ns_cold: f64,
     /// Nanoseconds per evaluation, warm start.
     pub ns_warm: f64,
+    /// Nanoseconds per warm evaluation on the Newton branch only
+    /// (`lam1` uniform in `[2e-3, (1 - 1/32)/2]`, where every Bingham call
+    /// iterates: the worst case).
+    pub ns_warm_newton: f64,
     /// Mean Newton iterations per evaluation, cold.
     pub iters_cold: f64,
     /// Mean Newton iterations per evaluation, warm.
@@ -129,6 +133,20 @@ pub fn bench_table_with(params: &BenchParams) -> Vec<BenchRow> {
     let cold = vec![f64::NAN; work.len()];
     let d11: Vec<f64> = work.iter().map(|w| w.0).collect();
     let d12: Vec<f64> = work.iter().map(|w| w.1).collect();
+    // the Newton-branch workload
+    let n_mid = params.points.max(2);
+    let (lo, hi) = (bingham::LAM1_ALIGN, 0.5 * (1.0 - bingham::S_ISO));
+    let mid: Vec<(f64, f64, f64)> = (0..n_mid)
+        .map(|k| {
+            let l = lo + (hi - lo) * ((k as f64 * 0.618_033_988_749_894_9) % 1.0);
+            let theta = std::f64::consts::PI * ((k as f64 * 0.414_213_562_373_095) % 1.0);
+            let (a, b) = d_of(l, theta);
+            let bw = bingham::eigen(l * (1.0 - 1e-3), f64::NAN, &BinghamParams::default())
+                .map(|e| e.b)
+                .unwrap_or(f64::NAN);
+            (a, b, bw)
+        })
+        .collect();
 
     ClosureKind::ALL
         .iter()
@@ -145,6 +163,19 @@ pub fn bench_table_with(params: &BenchParams) -> Vec<BenchRow> {
             };
             let ns_cold = time_per_eval(|| run(&cold), d11.len(), params.min_time);
             let ns_warm = time_per_eval(|| run(&warm), d11.len(), params.min_time);
+            let ns_warm_newton = time_per_eval(
+                || {
+                    let mut acc = 0.0;
+                    for &(a, b, bw) in &mid {
+                        if let Ok(m) = kind.eval(black_box(a), black_box(b), black_box(bw)) {
+                            acc += m.s.s1111 + m.dd_minus_sd.xy;
+                        }
+                    }
+                    acc
+                },
+                mid.len(),
+                params.min_time,
+            );
             let mut it_c = 0u64;
             let mut it_w = 0u64;
             let mut max_abs = 0.0_f64;
@@ -183,6 +214,7 @@ pub fn bench_table_with(params: &BenchParams) -> Vec<BenchRow> {
                 closure: kind.name(),
                 ns_cold,
                 ns_warm,
+                ns_warm_newton,
                 iters_cold: it_c as f64 / n,
                 iters_warm: it_w as f64 / n,
                 max_abs_err: max_abs,

@@ -190,13 +190,19 @@ pub fn equilibrium(zeta: f64, d_r: f64) -> Result<HomogeneousEquilibrium, Closur
     // dC/dlam1 with C = s/(4b), db/dlam1 = 2 / g'(b)
     let (_, dg) = super::bessel::g_bessel(e.b);
     let s = 1.0 - 2.0 * lam1;
-    let dc = -0.5 / e.b - s / (4.0 * e.b * e.b) * (2.0 / dg);
+    let order_rate = if e.b > 0.0 && dg < 0.0 {
+        let dc = -0.5 / e.b - s / (4.0 * e.b * e.b) * (2.0 / dg);
+        -4.0 * zeta * s * dc
+    } else {
+        // lam1* rounded to 1/2: the threshold itself
+        iso_rate
+    };
     Ok(HomogeneousEquilibrium {
         lam1_star: lam1,
         b_star: e.b,
         isotropic_stable: false,
         isotropic_growth_rate: iso_rate,
-        order_growth_rate: -4.0 * zeta * s * dc,
+        order_growth_rate: order_rate,
         zeta_threshold: zeta_c,
     })
 }

@@ -51,9 +51,11 @@
 //! # The closures
 //!
 //! * [`Bingham`]: exact (see [`bingham`] for the branches). Measured against an
-//!   independent quadrature in `tests/closure_bingham.rs`: absolute error
-//!   below `1e-15`, relative error of the tiny component `B ~ 3 lam1^2` below
-//!   `1e-12`, over `lam1` in `[1e-8, 1/2]`.
+//!   independent quadrature in `tests/closure_bingham.rs` over `lam1` in
+//!   `[1e-8, 1/2]`: absolute error `<= 2.5e-15` (eigenframe) and `2.7e-15`
+//!   (lab frame, all angles); relative error `<= 2.1e-12` in every component,
+//!   the tiny `B ~ 3 lam1^2` included (the worst is `B = lam1 - C` just above
+//!   the alignment switch, where the subtraction costs a factor `1/(3 lam1)`).
 //! * [`Quadratic`]: `S_ijkl = D_ij D_kl` (not fully symmetric: `S1212 = D12^2`
 //!   differs from `S1122 = D11 D22`; exact only for `D = pp`).
 //! * [`Fitted`]: `C = lam1 lam2 h(lam1)` with `h` a degree-6 or degree-12
@@ -74,10 +76,18 @@
 //! first step `g` convex means the iterates rise monotonically to the root);
 //! (c) cold-starts from Banerjee's `b ~ s (2 - s^2)/(1 - s^2)`; (d) returns
 //! [`ClosureError::NoConvergence`] if `max_iter` is exceeded. Measured
-//! iterations (test `newton_iterations_against_lam1`): warm (previous `lam1`
-//! off by relative `1e-3`) 2-3 everywhere; cold 3-5 (max 5, near
-//! `lam1 ~ 0.03-0.1`); from the worst possible start (the far end of the
-//! bracket) at most 14. Near isotropy `g` is nearly linear (`1 - b/2`) and
+//! iterations (test `newton_iterations_against_lam1`, 201 `lam1` over the
+//! Newton branch `[2e-3, 0.484]`):
+//!
+//! | start | Newton | Halley ([`Solver::Halley`]) |
+//! |---|---|---|
+//! | warm (`b` of a `lam1` off by relative `1e-3`) | 3 everywhere | 2 |
+//! | cold (Banerjee guess) | 2 (near isotropy) to 4 (`lam1 ~ 0.007-0.2`) | <= 3 |
+//! | worst start (far end of the bracket, `0`, `-1`, `inf`, `1e300`) | 4 (near isotropy) to 13 (`lam1 = 2e-3`) | - |
+//!
+//! The worst-start count grows as `lam1 -> 0` exactly as the reciprocal
+//! iteration predicts (one doubling of `b` per step); without the alignment
+//! series and the clamp it would be ~25 at `lam1 = 1e-8`, or divergence. Near isotropy `g` is nearly linear (`1 - b/2`) and
 //! Newton is fast, but `b ~ 2s` is ill-defined relative to itself, so the
 //! isotropy series takes over for `s < 1/32`.
 //!
@@ -263,11 +273,10 @@ impl OrientationTensor {
         Ok(Self { d11, d12 })
     }
 
-    /// Smaller eigenvalue.
-    pub fn lam1(&self) -> f64 {
-        lab_frame(self.d11, self.d12)
-            .map(|x| x.0)
-            .unwrap_or(f64::NAN)
+    /// Smaller eigenvalue (unclamped; an error only for non-finite fields,
+    /// which the constructors exclude).
+    pub fn lam1(&self) -> Result<f64, ClosureError> {
+        lab_frame(self.d11, self.d12).map(|x| x.0)
     }
 }
 
