@@ -164,7 +164,7 @@ fn bench_table_and_cli_helpers() {
     for r in &rows {
         assert!(r.ns_cold > 0.0 && r.ns_warm > 0.0 && r.max_abs_err.is_finite());
         match r.closure {
-            "bingham" | "bingham-bessel" | "bingham-halley" => {
+            "bingham" | "bingham-bessel" | "bingham-halley" | "bingham-series5" => {
                 assert!(r.max_abs_err < 1e-14, "{r:?}");
                 assert!(r.max_rel_err_small < 1e-9, "{r:?}");
                 assert!(r.iters_warm <= 3.0);

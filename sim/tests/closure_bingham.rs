@@ -7,7 +7,7 @@ mod quad;
 use activenem_sim::closure::bessel::{self, TABLE_B_MAX, TABLE_B_MIN};
 use activenem_sim::closure::bingham::{self, LAM1_ALIGN, S_ISO};
 use activenem_sim::closure::{
-    Bingham, BinghamParams, Closure, ClosureError, OrientationTensor, RatioMethod,
+    Bingham, BinghamParams, Closure, ClosureError, OrientationTensor, RatioMethod, Solver,
 };
 
 fn lam1_grid() -> Vec<f64> {
@@ -201,27 +201,47 @@ fn newton_iterations_against_lam1() {
     assert!(max_cold <= 6, "cold {max_cold}");
     assert!(max_bad <= 20, "bad {max_bad}");
     // a too-small cap is a typed error, not a wrong answer
-    // Halley: 2 iterations warm
-    let ph = BinghamParams {
-        solver: activenem_sim::closure::Solver::Halley,
-        ..p
-    };
-    let mut max_h = (0, 0);
-    for k in 0..=200 {
-        let l = LAM1_ALIGN + (0.5 * (1.0 - S_ISO) - LAM1_ALIGN) * (k as f64 / 200.0).powi(2);
-        let exact = bingham::eigen(l, f64::NAN, &p).unwrap();
-        let cold = bingham::eigen(l, f64::NAN, &ph).unwrap();
-        assert!((cold.b / exact.b - 1.0).abs() < 1e-14, "halley cold at {l}");
-        max_h.0 = max_h.0.max(cold.iters);
-        for f in [1.0 - 1e-3, 1.0 + 1e-3] {
-            let bw = bingham::eigen(l * f, f64::NAN, &p).unwrap().b;
-            let e = bingham::eigen(l, bw, &ph).unwrap();
-            assert!((e.b / exact.b - 1.0).abs() < 1e-14, "halley warm at {l}");
-            max_h.1 = max_h.1.max(e.iters);
+    // Halley and the fifth-order series step: at most 2 iterations warm
+    for solver in [Solver::Halley, Solver::Series5] {
+        let ph = BinghamParams { solver, ..p };
+        let mut max_h = (0, 0);
+        let mut hist = [0usize; 4];
+        for k in 0..=200 {
+            let l = LAM1_ALIGN + (0.5 * (1.0 - S_ISO) - LAM1_ALIGN) * (k as f64 / 200.0).powi(2);
+            let exact = bingham::eigen(l, f64::NAN, &p).unwrap();
+            let cold = bingham::eigen(l, f64::NAN, &ph).unwrap();
+            assert!(
+                (cold.b / exact.b - 1.0).abs() < 1e-14,
+                "{solver:?} cold at {l}"
+            );
+            max_h.0 = max_h.0.max(cold.iters);
+            for f in [1.0 - 1e-3, 1.0 + 1e-3] {
+                let bw = bingham::eigen(l * f, f64::NAN, &p).unwrap().b;
+                let e = bingham::eigen(l, bw, &ph).unwrap();
+                assert!(
+                    (e.b / exact.b - 1.0).abs() < 1e-14,
+                    "{solver:?} warm at {l}: {} vs {}",
+                    e.b,
+                    exact.b
+                );
+                max_h.1 = max_h.1.max(e.iters);
+                hist[(e.iters as usize).min(3)] += 1;
+            }
+            // and from the worst starts
+            for bw in [TABLE_B_MIN, TABLE_B_MAX, f64::INFINITY] {
+                let e = bingham::eigen(l, bw, &ph).unwrap();
+                assert!(
+                    (e.b / exact.b - 1.0).abs() < 1e-14,
+                    "{solver:?} bad start at {l}"
+                );
+            }
         }
+        eprintln!(
+            "{solver:?}: cold max {}, warm max {} (warm histogram by iterations {hist:?})",
+            max_h.0, max_h.1
+        );
+        assert!(max_h.1 <= 2);
     }
-    eprintln!("Halley: cold max {}, warm max {}", max_h.0, max_h.1);
-    assert!(max_h.1 <= 2);
     let capped = BinghamParams { max_iter: 1, ..p };
     assert!(matches!(
         bingham::eigen(0.1, f64::NAN, &capped),

@@ -182,7 +182,10 @@ pub fn bench_table_with(params: &BenchParams) -> Vec<BenchRow> {
             for i in 0..d11.len() {
                 let mc = kind.eval(d11[i], d12[i], cold[i]);
                 let mw = kind.eval(d11[i], d12[i], warm[i]);
-                let r = if matches!(kind, ClosureKind::Bingham | ClosureKind::BinghamHalley) {
+                let r = if matches!(
+                    kind,
+                    ClosureKind::Bingham | ClosureKind::BinghamHalley | ClosureKind::BinghamSeries5
+                ) {
                     reference.eval(d11[i], d12[i], f64::NAN)
                 } else {
                     exact.eval(d11[i], d12[i], f64::NAN)

@@ -54,9 +54,14 @@ pub enum Solver {
     #[default]
     Newton,
     /// Halley's method: Newton with the second derivative from the Riccati
-    /// equation (cubic convergence; 2 iterations from a warm start, same cost
-    /// per iteration).
+    /// equation (cubic convergence; 2 iterations from a warm start).
     Halley,
+    /// Newton generalised to fifth order: the Taylor series of `r = I1/I0`
+    /// about the current `b`, its derivatives from the Riccati equation
+    /// `r' = 1 - r/b - r^2` (no further Bessel evaluation), reverted to
+    /// fifth order in the residual. Error after a step `~ (step/b)^6`: one
+    /// evaluation from a warm start near alignment, two near isotropy or cold.
+    Series5,
 }
 
 /// Parameters of the Bingham solve.
@@ -161,6 +166,37 @@ pub fn solve_b(lam1: f64, b_warm: f64, p: &BinghamParams) -> Result<(f64, u32), 
         let f = g - target;
         let step = match p.solver {
             Solver::Newton => f / dg,
+            Solver::Series5 => {
+                let r = 1.0 - g;
+                let ib = 1.0 / b;
+                let r1 = -dg;
+                let r2 = -r1 * ib + r * ib * ib - 2.0 * r * r1;
+                let ib2 = ib * ib;
+                let ib3 = ib2 * ib;
+                let r3 =
+                    -(r2 * ib - 2.0 * r1 * ib2 + 2.0 * r * ib3) - (2.0 * r * r2 + 2.0 * r1 * r1);
+                let ib4 = ib2 * ib2;
+                let r4 = -(r3 * ib - 3.0 * r2 * ib2 + 6.0 * r1 * ib3 - 6.0 * r * ib4)
+                    - (2.0 * r * r3 + 6.0 * r1 * r2);
+                let r5 = -(r4 * ib - 4.0 * r3 * ib2 + 12.0 * r2 * ib3 - 24.0 * r1 * ib4
+                    + 24.0 * r * ib4 * ib)
+                    - (2.0 * r * r4 + 8.0 * r1 * r3 + 6.0 * r2 * r2);
+                let ir1 = 1.0 / r1;
+                // r(b + x) - r(b) = target residual y = g - 2 lam1 (as r = 1 - g)
+                let u = f * ir1;
+                let a2 = r2 * ir1 * 0.5;
+                let a3 = r3 * ir1 * (1.0 / 6.0);
+                let a4 = r4 * ir1 * (1.0 / 24.0);
+                let a5 = r5 * ir1 * (1.0 / 120.0);
+                let a22 = a2 * a2;
+                let c3 = 2.0 * a22 - a3;
+                let c4 = -5.0 * a22 * a2 + 5.0 * a2 * a3 - a4;
+                let c5 = 14.0 * a22 * a22 - 21.0 * a22 * a3 + 6.0 * a2 * a4 + 3.0 * a3 * a3 - a5;
+                // x = u - a2 u^2 + c3 u^3 + c4 u^4 + c5 u^5; the step is -x
+                // in the convention bn = b - step
+                let u2 = u * u;
+                -(u + u2 * (-a2 + u * c3) + u2 * u2 * (c4 + u * c5))
+            }
             Solver::Halley => {
                 // g'' = -r'' with r' = -g', r = 1 - g:
                 // r'' = -r'/b + r/b^2 - 2 r r'
@@ -176,6 +212,8 @@ pub fn solve_b(lam1: f64, b_warm: f64, p: &BinghamParams) -> Result<(f64, u32), 
             Solver::Newton => p.step_tol,
             // cubic convergence: a step of 2e-6 leaves ~1e-17
             Solver::Halley => p.step_tol.max(2e-6),
+            // sixth-order error: a step of 1.5e-3 leaves ~1e-17
+            Solver::Series5 => p.step_tol.max(1.5e-3),
         };
         if (bn - b).abs() <= tol * bn {
             return Ok((bn, it));

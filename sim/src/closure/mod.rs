@@ -447,6 +447,7 @@ impl Closure for Bingham {
         match (self.params.ratio, self.params.solver) {
             (RatioMethod::Table, Solver::Newton) => "bingham",
             (RatioMethod::Table, Solver::Halley) => "bingham-halley",
+            (RatioMethod::Table, Solver::Series5) => "bingham-series5",
             (RatioMethod::Bessel, _) => "bingham-bessel",
         }
     }
@@ -613,6 +614,8 @@ pub enum ClosureKind {
     Bingham,
     /// [`Bingham`] with Halley's method on the tabulated ratio.
     BinghamHalley,
+    /// [`Bingham`] with the fifth-order series step ([`Solver::Series5`]).
+    BinghamSeries5,
     /// [`Bingham`] with Newton on the scaled Bessel series (reference).
     BinghamBessel,
     /// [`Quadratic`].
@@ -625,9 +628,10 @@ pub enum ClosureKind {
 
 impl ClosureKind {
     /// All kinds.
-    pub const ALL: [ClosureKind; 6] = [
+    pub const ALL: [ClosureKind; 7] = [
         ClosureKind::Bingham,
         ClosureKind::BinghamHalley,
+        ClosureKind::BinghamSeries5,
         ClosureKind::BinghamBessel,
         ClosureKind::Quadratic,
         ClosureKind::Fitted6,
@@ -645,6 +649,7 @@ impl Closure for ClosureKind {
         match self {
             ClosureKind::Bingham => "bingham",
             ClosureKind::BinghamHalley => "bingham-halley",
+            ClosureKind::BinghamSeries5 => "bingham-series5",
             ClosureKind::BinghamBessel => "bingham-bessel",
             ClosureKind::Quadratic => "quadratic",
             ClosureKind::Fitted6 => "fitted-6",
@@ -658,6 +663,11 @@ impl Closure for ClosureKind {
             ClosureKind::Bingham => Bingham::default().eval(d11, d12, b_warm),
             ClosureKind::BinghamHalley => Bingham::with_params(BinghamParams {
                 solver: Solver::Halley,
+                ..BinghamParams::default()
+            })
+            .eval(d11, d12, b_warm),
+            ClosureKind::BinghamSeries5 => Bingham::with_params(BinghamParams {
+                solver: Solver::Series5,
                 ..BinghamParams::default()
             })
             .eval(d11, d12, b_warm),
