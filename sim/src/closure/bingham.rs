@@ -20,7 +20,7 @@
 //! |---|---|---|
 //! | `lam1 < 2e-3` (`b > 125`) | alignment series `b = 1/(4 lam1) + 1/4 + 3 lam1/4 + ...` (10 terms), `B = lam1^2 (3 + 6 lam1^2 + 60 lam1^3 + ...)` | 0 |
 //! | `s < 1/32` (`b < 0.063`) | isotropy series `b = 2 s (1 + s^2/2 + 5 s^4/12 + ...)` (8 terms), `C = 1 / (8 Q)` | 0 |
-//! | otherwise | Newton (or Halley) on `g(b) = 2 lam1`, `g` from [`super::bessel::g_table`] (or the Bessel functions, [`RatioMethod::Bessel`]) | 3 warm, 2-4 cold (Halley: 2 warm, <= 3 cold) |
+//! | otherwise | Newton (or Halley, or a fifth-order series step: [`Solver`]) on `g(b) = 2 lam1`, `g` from [`super::bessel::g_table`] (or the Bessel functions, [`RatioMethod::Bessel`]) | Newton 3 warm, 2-4 cold; Halley 2 warm, <= 3 cold; series 1-2 warm, <= 2 cold |
 //!
 //! Both series are exact rational expansions (generated in `gen_tables.py`
 //! from the Riccati equation `r' = 1 - r/b - r^2` of `r = I1/I0`), truncated

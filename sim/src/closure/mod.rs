@@ -118,6 +118,30 @@
 //! excursion (the clamped closure is then `S = pppp`); with `1e-6` the run
 //! follows Jeffery's `cot phi = cot phi0 + g t` to `1e-7` (test
 //! `rod_in_shear_follows_jeffery`).
+//!
+//! # Speed
+//!
+//! [`bench::bench_table`] (ns per evaluation, the fastest of ten runs, on
+//! this 2-core machine *while other builds ran*, so +-30%; workload of 2048
+//! `D`s, half with `lam1` log-spaced over `[1e-8, 1/2]`; "Newton branch" =
+//! only `lam1` in `[2e-3, 0.484]`, where every Bingham call iterates):
+//!
+//! | closure | cold | warm | warm, Newton branch | max abs error vs Bingham |
+//! |---|---|---|---|---|
+//! | `bingham` (Newton, default) | 75 | 62 | 80 | (5e-16 vs the Bessel path) |
+//! | `bingham-halley` | 65 | 50 | 62 | |
+//! | `bingham-series5` | 76 | 71 | 73 | |
+//! | `bingham-bessel` (reference) | 151 | 131 | 178 | |
+//! | `quadratic` | 10 | 10 | 10 | 0.125 |
+//! | `fitted-6` | 26 | 26 | 26 | 3.6e-4 |
+//! | `fitted-12` | 30 | 30 | 32 | 4.5e-5 |
+//!
+//! About 25 ns of every fully symmetric closure is the lab-frame part (a
+//! square root, two divisions, the error-free `det D`, the rotation); each
+//! Newton iteration adds ~18 ns. The target has no FMA, so the polynomials are
+//! evaluated by Estrin's scheme. [`Solver::Halley`] is the fastest exact
+//! option (2 evaluations warm); [`Solver::Series5`] needs only 1-2 but its
+//! derivative chain costs as much as an evaluation.
 
 mod error;
 #[allow(dead_code)]
