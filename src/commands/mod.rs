@@ -1,6 +1,7 @@
 //! Subcommands. Each stage is its own subcommand; `run` chains them.
 
 mod check;
+mod closure;
 mod run;
 
 use clap::{Parser, Subcommand};
@@ -91,6 +92,18 @@ enum Command {
     /// (every key, defaults filled in). With no file, checks the embedded
     /// default.
     Check(check::CheckArgs),
+    /// Evaluate a closure on D tensors read as JSON lines
+    /// (`{"d11":..,"d12":..}`) from stdin; one JSON line out per line in.
+    Closure(closure::ClosureArgs),
+    /// The stable homogeneous (flow-free) equilibrium lam1* and whether
+    /// isotropy is stable (it loses stability at zeta = 4 d_R).
+    Homogeneous(closure::HomogeneousArgs),
+    /// Benchmarks: tables of speed against accuracy.
+    Bench {
+        /// What to benchmark: `closure`.
+        #[arg(value_parser = ["closure"])]
+        what: String,
+    },
     /// Run the long reproduction suite of the paper's numbers.
     Validate {
         /// Only list the validations and their expected run times.
@@ -116,5 +129,11 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Analyze { .. } => not_built("analyze", 6),
         Command::View { .. } => not_built("view", 7),
         Command::Validate { .. } => not_built("validate", 10),
+        Command::Closure(args) => closure::closure(args),
+        Command::Homogeneous(args) => closure::homogeneous(args),
+        Command::Bench { what } => match what.as_str() {
+            "closure" => closure::bench_closure(),
+            other => unreachable!("clap restricts `bench` to known targets, got {other}"),
+        },
     }
 }

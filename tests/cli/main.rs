@@ -140,3 +140,58 @@ fn help_documents_every_flag() {
         assert!(text.contains(flag), "run --help lacks {flag}");
     }
 }
+
+#[test]
+fn closure_reads_json_lines_and_names_bad_ones() {
+    use std::io::Write;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_activenem"))
+        .args(["closure", "--model", "bingham"])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(b"{\"d11\": 0.5, \"d12\": 0.0}\n{\"d11\": 2.0, \"d12\": 0.0}\n")
+        .unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let lines: Vec<serde_json::Value> = String::from_utf8(o.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    // isotropy: S1111 = S2222 = 3/8, S1122 = 1/8 (the 2-D isotropic moments)
+    assert_eq!(lines[0]["lam1"].as_f64().unwrap(), 0.5);
+    assert!((lines[0]["s1111"].as_f64().unwrap() - 0.375).abs() < 1e-15);
+    assert!((lines[0]["s1122"].as_f64().unwrap() - 0.125).abs() < 1e-15);
+    assert_eq!(lines[1]["line"], 2);
+    assert!(lines[1]["error"].as_str().unwrap().contains("lam1"));
+    let o = activenem(&["closure", "--model", "cubic"], Path::new("."));
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("--model cubic") && stderr(&o).contains("quadratic"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn homogeneous_reports_the_equilibrium_and_the_isotropic_threshold() {
+    let o = activenem(&["homogeneous", "--zeta", "0.7", "--json"], Path::new("."));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!((v["lam1_star"].as_f64().unwrap() - 0.0149572).abs() < 1e-6);
+    assert_eq!(v["isotropic_stable"], false);
+    assert!((v["zeta_threshold"].as_f64().unwrap() - 0.08).abs() < 1e-12);
+    let o = activenem(&["homogeneous", "--zeta", "0.05", "--json"], Path::new("."));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["isotropic_stable"], true);
+    assert_eq!(v["lam1_star"].as_f64().unwrap(), 0.5);
+    let o = activenem(&["homogeneous", "--zeta=-1"], Path::new("."));
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("zeta"), "{}", stderr(&o));
+}
