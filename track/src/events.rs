@@ -1,0 +1,293 @@
+//! Classifying births and deaths of tracks between two frames.
+//!
+//! The charge identity `sum of bulk charges = m_wall - m_o` holds on every
+//! frame, so between two frames
+//!
+//! ```text
+//! (charge born) - (charge died) = dm_wall - dm_o.
+//! ```
+//!
+//! Hence, for a defect of charge `q`:
+//!
+//! | event | dm_o | dm_wall |
+//! |---|---|---|
+//! | pair formation / annihilation in the bulk (`q + (-q)`) | 0 | 0 |
+//! | emitted by the object | `-q` | 0 |
+//! | absorbed by the object | `+q` | 0 |
+//! | emitted by the wall | 0 | `+q` |
+//! | absorbed by the wall | 0 | `-q` |
+//!
+//! (a `-1/2` emitted from the object raises `m_o` by `1/2`). Births and
+//! deaths are first paired (opposite charges within
+//! [`crate::TrackParams::pair_distance`], by a minimum-distance assignment);
+//! each lone one within [`crate::TrackParams::boundary_distance`] of the
+//! object or the wall is given to that boundary (to the one whose measured
+//! change it helps explain if both are near, else the nearer). The sum of the
+//! changes so assigned is then compared with the measured `dm_o` and
+//! `dm_wall` of the frame: a mismatch marks that boundary's events
+//! unbalanced and adds an `unbalanced` event carrying the residual. A lone
+//! birth or death far from both boundaries is `unbalanced` too.
+
+use crate::assign::Assignment;
+
+/// What happened.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum EventKind {
+    /// A `+1/2`, `-1/2` pair born together in the bulk.
+    PairFormation,
+    /// A `+1/2`, `-1/2` pair annihilating in the bulk.
+    PairAnnihilation,
+    /// A defect leaving the object.
+    ObjectEmission,
+    /// A defect absorbed by the object.
+    ObjectAbsorption,
+    /// A defect leaving the wall.
+    WallEmission,
+    /// A defect absorbed by the wall.
+    WallAbsorption,
+    /// A change of charge nothing explains.
+    Unbalanced,
+}
+
+impl EventKind {
+    /// The name used in the tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            EventKind::PairFormation => "pair_formation",
+            EventKind::PairAnnihilation => "pair_annihilation",
+            EventKind::ObjectEmission => "object_emission",
+            EventKind::ObjectAbsorption => "object_absorption",
+            EventKind::WallEmission => "wall_emission",
+            EventKind::WallAbsorption => "wall_absorption",
+            EventKind::Unbalanced => "unbalanced",
+        }
+    }
+}
+
+/// Where it happened.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Place {
+    /// In the fluid.
+    Bulk,
+    /// At the object surface.
+    Object,
+    /// At the container wall.
+    Wall,
+}
+
+impl Place {
+    /// The name used in the tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Place::Bulk => "bulk",
+            Place::Object => "object",
+            Place::Wall => "wall",
+        }
+    }
+}
+
+/// A track born or dying between two frames.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Change {
+    /// Track index.
+    pub track: usize,
+    /// Charge in half-units.
+    pub half_charge: i32,
+    /// Position (first position for a birth, last for a death).
+    pub x: f64,
+    /// Position y.
+    pub y: f64,
+    /// Distance from the object surface there.
+    pub d_object: f64,
+    /// Distance from the wall there.
+    pub d_wall: f64,
+}
+
+/// One classified event.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Event {
+    /// What happened.
+    pub kind: EventKind,
+    /// Where.
+    pub place: Place,
+    /// First track (the `+1/2` one of a pair).
+    pub track_a: Option<usize>,
+    /// Second track (the `-1/2` one of a pair).
+    pub track_b: Option<usize>,
+    /// Position x.
+    pub x: f64,
+    /// Position y.
+    pub y: f64,
+    /// Change of `m_o`, in half-units.
+    pub dh_o: i32,
+    /// Change of `m_wall`, in half-units.
+    pub dh_wall: i32,
+    /// Whether charge balances.
+    pub balanced: bool,
+}
+
+/// Work space for [`Classifier::classify`].
+#[derive(Debug, Clone, Default)]
+pub struct Classifier {
+    assignment: Assignment,
+    plus: Vec<usize>,
+    minus: Vec<usize>,
+    paired: Vec<bool>,
+    lone: Vec<usize>,
+}
+
+impl Classifier {
+    /// Empty work space.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    fn pairs(
+        &mut self,
+        list: &[Change],
+        kind: EventKind,
+        pair_distance: f64,
+        out: &mut Vec<Event>,
+    ) {
+        self.plus.clear();
+        self.minus.clear();
+        self.paired.clear();
+        self.paired.resize(list.len(), false);
+        for (i, c) in list.iter().enumerate() {
+            match c.half_charge {
+                1 => self.plus.push(i),
+                -1 => self.minus.push(i),
+                _ => {}
+            }
+        }
+        let (plus, minus) = (&self.plus, &self.minus);
+        let matched = self.assignment.solve(plus.len(), minus.len(), |a, b| {
+            let (p, m) = (&list[plus[a]], &list[minus[b]]);
+            let d = (p.x - m.x).hypot(p.y - m.y);
+            if d <= pair_distance { d } else { f64::INFINITY }
+        });
+        for (a, b) in matched.iter().enumerate() {
+            if let Some(b) = *b {
+                let (p, m) = (&list[plus[a]], &list[minus[b]]);
+                self.paired[plus[a]] = true;
+                self.paired[minus[b]] = true;
+                out.push(Event {
+                    kind,
+                    place: Place::Bulk,
+                    track_a: Some(p.track),
+                    track_b: Some(m.track),
+                    x: 0.5 * (p.x + m.x),
+                    y: 0.5 * (p.y + m.y),
+                    dh_o: 0,
+                    dh_wall: 0,
+                    balanced: true,
+                });
+            }
+        }
+    }
+
+    /// Classifies `births` and `deaths` between two frames whose measured
+    /// changes of `m_o`, `m_wall` are `dh_o`, `dh_wall` (half-units),
+    /// appending the events to `out`.
+    pub fn classify(
+        &mut self,
+        births: &[Change],
+        deaths: &[Change],
+        dh_o: i32,
+        dh_wall: i32,
+        params: &crate::TrackParams,
+        out: &mut Vec<Event>,
+    ) {
+        let first = out.len();
+        self.pairs(births, EventKind::PairFormation, params.pair_distance, out);
+        let lone_births: Vec<usize> = (0..births.len()).filter(|&i| !self.paired[i]).collect();
+        self.pairs(
+            deaths,
+            EventKind::PairAnnihilation,
+            params.pair_distance,
+            out,
+        );
+        self.lone.clear();
+        self.lone
+            .extend((0..deaths.len()).filter(|&i| !self.paired[i]));
+        let lone_deaths = std::mem::take(&mut self.lone);
+        // lone changes, nearest to a boundary first (ties in list order)
+        let mut lone: Vec<(bool, usize)> = lone_births
+            .iter()
+            .map(|&i| (true, i))
+            .chain(lone_deaths.iter().map(|&i| (false, i)))
+            .collect();
+        let get = |&(birth, i): &(bool, usize)| if birth { &births[i] } else { &deaths[i] };
+        lone.sort_by(|a, b| {
+            let (ca, cb) = (get(a), get(b));
+            ca.d_object
+                .min(ca.d_wall)
+                .total_cmp(&cb.d_object.min(cb.d_wall))
+        });
+        let (mut rest_o, mut rest_w) = (dh_o, dh_wall);
+        for item in &lone {
+            let c = get(item);
+            let birth = item.0;
+            let q = c.half_charge;
+            // the change each boundary would take
+            let (obj_dh, wall_dh) = if birth { (-q, q) } else { (q, -q) };
+            let near_o = c.d_object <= params.boundary_distance;
+            let near_w = c.d_wall <= params.boundary_distance;
+            let helps = |rest: i32, d: i32| rest != 0 && rest.signum() == d.signum();
+            let place = match (near_o, near_w) {
+                (false, false) => Place::Bulk,
+                (true, false) => Place::Object,
+                (false, true) => Place::Wall,
+                (true, true) => match (helps(rest_o, obj_dh), helps(rest_w, wall_dh)) {
+                    (true, false) => Place::Object,
+                    (false, true) => Place::Wall,
+                    _ if c.d_object <= c.d_wall => Place::Object,
+                    _ => Place::Wall,
+                },
+            };
+            let (kind, dh_o_e, dh_w_e) = match (place, birth) {
+                (Place::Object, true) => (EventKind::ObjectEmission, obj_dh, 0),
+                (Place::Object, false) => (EventKind::ObjectAbsorption, obj_dh, 0),
+                (Place::Wall, true) => (EventKind::WallEmission, 0, wall_dh),
+                (Place::Wall, false) => (EventKind::WallAbsorption, 0, wall_dh),
+                (Place::Bulk, _) => (EventKind::Unbalanced, 0, 0),
+            };
+            rest_o -= dh_o_e;
+            rest_w -= dh_w_e;
+            out.push(Event {
+                kind,
+                place,
+                track_a: Some(c.track),
+                track_b: None,
+                x: c.x,
+                y: c.y,
+                dh_o: dh_o_e,
+                dh_wall: dh_w_e,
+                balanced: kind != EventKind::Unbalanced,
+            });
+        }
+        self.lone = lone_deaths;
+        // the measured changes must be explained exactly
+        for (rest, place) in [(rest_o, Place::Object), (rest_w, Place::Wall)] {
+            if rest == 0 {
+                continue;
+            }
+            for e in &mut out[first..] {
+                if e.place == place {
+                    e.balanced = false;
+                }
+            }
+            out.push(Event {
+                kind: EventKind::Unbalanced,
+                place,
+                track_a: None,
+                track_b: None,
+                x: f64::NAN,
+                y: f64::NAN,
+                dh_o: if place == Place::Object { rest } else { 0 },
+                dh_wall: if place == Place::Wall { rest } else { 0 },
+                balanced: false,
+            });
+        }
+    }
+}

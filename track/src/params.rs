@@ -1,0 +1,46 @@
+//! Parameters of the tracker.
+
+/// How defects are linked across frames and how events are classified.
+/// Lengths are in the model's units (object radius 1), times in its time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrackParams {
+    /// Largest distance a defect may move per unit time; a defect further
+    /// from every defect of the previous frame starts a new track.
+    pub max_speed: f64,
+    /// Births (deaths) of opposite charge closer than this in one frame form a
+    /// pair formation (annihilation).
+    pub pair_distance: f64,
+    /// A lone birth or death this close to the object surface or the wall is
+    /// an emission or absorption there; further away it is `unbalanced`.
+    pub boundary_distance: f64,
+    /// Newton's tolerance on `|D - I/2|` at a core.
+    pub core_tolerance: f64,
+}
+
+impl Default for TrackParams {
+    fn default() -> Self {
+        Self {
+            max_speed: 1.0,
+            pair_distance: 0.5,
+            boundary_distance: 0.3,
+            core_tolerance: 1e-12,
+        }
+    }
+}
+
+impl TrackParams {
+    /// Checks that every parameter is finite and positive.
+    pub fn check(&self) -> Result<(), String> {
+        for (name, v) in [
+            ("max_speed", self.max_speed),
+            ("pair_distance", self.pair_distance),
+            ("boundary_distance", self.boundary_distance),
+            ("core_tolerance", self.core_tolerance),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{name} = {v} must be finite and positive"));
+            }
+        }
+        Ok(())
+    }
+}

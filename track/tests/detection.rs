@@ -1,0 +1,229 @@
+//! Detection on synthetic fields with known defects, on a real O-grid.
+
+use activenem_schemas::mesh::MeshTopology;
+use activenem_track::synth::{SyntheticField, circle_nodes};
+use activenem_track::{FrameAnalyzer, FrameError};
+use std::f64::consts::PI;
+
+fn analyze(
+    topo: &MeshTopology,
+    field: &SyntheticField,
+) -> (activenem_track::FrameDefects, Vec<f64>, Vec<f64>) {
+    let (x, y) = circle_nodes(topo, field.object_centre, 1.0, 2.0);
+    let (d11, d12) = field.sample(&x, &y);
+    let mut a = FrameAnalyzer::new(topo.clone());
+    let r = a.analyze(&x, &y, &d11, &d12).unwrap().clone();
+    (r, x, y)
+}
+
+/// Smallest corner-to-corner side of an element: the local element size.
+fn element_size(topo: &MeshTopology, e: usize, x: &[f64], y: &[f64]) -> f64 {
+    let k = topo.order as usize;
+    let n = topo.element(e);
+    let c = [n[0], n[k], n[(k + 1) * (k + 1) - 1], n[k * (k + 1)]];
+    (0..4)
+        .map(|i| {
+            let (a, b) = (c[i] as usize, c[(i + 1) % 4] as usize);
+            (x[a] - x[b]).hypot(y[a] - y[b])
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Random separated defects in the fluid: each is found once, at the right
+/// place, with no false ones, and the charge identity holds.
+#[test]
+fn separated_defects_found_with_sub_cell_accuracy() {
+    let mut rng = Lcg(7);
+    let mut worst_ratio: f64 = 0.0;
+    let mut n_total = 0;
+    for (k, nt, nr) in [(3, 24, 4), (4, 24, 4), (3, 32, 6)] {
+        let topo = MeshTopology::o_grid(k, nt, nr);
+        for case in 0..40 {
+            let xo = (0.6 * (rng.next() - 0.5), 0.6 * (rng.next() - 0.5));
+            let n_def = 1 + (case % 6);
+            let mut defects: Vec<(f64, f64, f64)> = Vec::new();
+            while defects.len() < n_def {
+                let p = (4.0 * rng.next() - 2.0, 4.0 * rng.next() - 2.0);
+                let d_o = (p.0 - xo.0).hypot(p.1 - xo.1) - 1.0;
+                let d_w = 2.0 - p.0.hypot(p.1);
+                let far = defects.iter().all(|d| (d.0 - p.0).hypot(d.1 - p.1) > 0.5);
+                if d_o > 0.15 && d_w > 0.15 && far {
+                    let q = if defects.len().is_multiple_of(2) {
+                        0.5
+                    } else {
+                        -0.5
+                    };
+                    defects.push((p.0, p.1, q));
+                }
+            }
+            let field = SyntheticField {
+                defects: defects.clone(),
+                object_centre: xo,
+                background: rng.next() * PI,
+                gradient: (0.1 * rng.next(), -0.1 * rng.next()),
+                ..Default::default()
+            };
+            let (r, x, y) = analyze(&topo, &field);
+            let ch = r.charges;
+            assert!(ch.identity_holds(), "case {case}: {ch:?}");
+            assert_eq!(ch.n_other, 0);
+            assert_eq!(
+                r.defects.len(),
+                n_def,
+                "k {k} case {case}: {:?} vs {:?}",
+                r.defects,
+                defects
+            );
+            let q_total: f64 = defects.iter().map(|d| d.2).sum();
+            assert_eq!(ch.m_o(), 0.0);
+            assert_eq!(ch.m_wall(), q_total);
+            for d in &defects {
+                let found = r
+                    .defects
+                    .iter()
+                    .min_by(|a, b| {
+                        let da = (a.core.x - d.0).hypot(a.core.y - d.1);
+                        let db = (b.core.x - d.0).hypot(b.core.y - d.1);
+                        da.total_cmp(&db)
+                    })
+                    .unwrap();
+                assert_eq!(found.charge(), d.2);
+                assert!(found.core.refined, "core not refined: {found:?}");
+                let err = (found.core.x - d.0).hypot(found.core.y - d.1);
+                let size = element_size(&topo, found.element as usize, &x, &y);
+                worst_ratio = worst_ratio.max(err / size);
+                assert!(err < 0.1 * size, "error {err} vs element size {size}");
+                assert!(found.core.lam1 > 0.49, "lam1 at core {}", found.core.lam1);
+                n_total += 1;
+            }
+        }
+    }
+    println!("{n_total} defects, worst position error / element size = {worst_ratio:.2e}");
+}
+
+/// Two defects inside one element are both seen (sub-cells).
+#[test]
+fn two_defects_in_one_element() {
+    let topo = MeshTopology::o_grid(4, 24, 4);
+    let xo = (0.0, 0.0);
+    let (x, y) = circle_nodes(&topo, xo, 1.0, 2.0);
+    // element (e_theta = 3, e_r = 1): centres of sub-cells (1, 0) and (1, 3)
+    let e = 3 * 4 + 1;
+    let n = topo.element(e);
+    let centre = |i: usize, j: usize| {
+        let c = [
+            n[j * 5 + i],
+            n[j * 5 + i + 1],
+            n[(j + 1) * 5 + i + 1],
+            n[(j + 1) * 5 + i],
+        ];
+        let sx: f64 = c.iter().map(|&v| x[v as usize]).sum::<f64>() / 4.0;
+        let sy: f64 = c.iter().map(|&v| y[v as usize]).sum::<f64>() / 4.0;
+        (sx, sy)
+    };
+    let (a, b) = (centre(1, 0), centre(1, 3));
+    let field = SyntheticField {
+        defects: vec![(a.0, a.1, 0.5), (b.0, b.1, -0.5)],
+        core: 0.05,
+        ..Default::default()
+    };
+    let (r, _, _) = analyze(&topo, &field);
+    assert_eq!(r.defects.len(), 2);
+    assert!(r.defects.iter().all(|d| d.element as usize == e));
+    assert!(r.charges.identity_holds());
+    assert_eq!(r.charges.m_wall(), 0.0);
+}
+
+/// Radial, uniform and `+1/2` object states.
+#[test]
+fn object_charges() {
+    let topo = MeshTopology::o_grid(3, 24, 4);
+    for xo in [(0.0, 0.0), (0.3, 0.1), (-0.5, 0.2), (0.0, -0.8)] {
+        for (m, bg) in [
+            (1.0, 0.0),
+            (0.0, 0.4),
+            (0.5, 0.0),
+            (0.5, 1.1),
+            (1.0, PI / 2.0),
+            (-0.5, 0.3),
+        ] {
+            let field = SyntheticField {
+                object_winding: m,
+                object_centre: xo,
+                background: bg,
+                ..Default::default()
+            };
+            let (r, _, _) = analyze(&topo, &field);
+            let ch = r.charges;
+            assert_eq!(ch.m_o(), m, "x_o {xo:?} m {m}");
+            assert_eq!(ch.m_wall(), m);
+            assert!(ch.identity_holds());
+            assert!(r.defects.is_empty(), "false defects {:?}", r.defects);
+            assert!((r.lam1_max - 0.02).abs() < 1e-12);
+        }
+    }
+}
+
+/// Orientation of a `+1/2` defect `theta = arg(z - z0)/2 + c` is `2c`.
+#[test]
+fn plus_half_orientation() {
+    let topo = MeshTopology::o_grid(3, 24, 4);
+    let mut worst: f64 = 0.0;
+    for i in 0..12 {
+        let c = -PI / 2.0 + PI * i as f64 / 12.0 + 0.05;
+        let phi = 0.7 * i as f64;
+        let z0 = (1.5 * phi.cos(), 1.5 * phi.sin());
+        let field = SyntheticField {
+            defects: vec![(z0.0, z0.1, 0.5)],
+            background: c,
+            ..Default::default()
+        };
+        let (r, _, _) = analyze(&topo, &field);
+        assert_eq!(r.defects.len(), 1);
+        let o = r.defects[0].orientation().unwrap();
+        let want = 2.0 * c;
+        let err = ((o - want + PI).rem_euclid(2.0 * PI) - PI).abs();
+        worst = worst.max(err);
+        assert!(err < 0.1, "c {c}: orientation {o}, want {want}");
+    }
+    println!("worst orientation error {worst:.3e} rad");
+    // -1/2 defects carry none
+    let field = SyntheticField {
+        defects: vec![(1.5, 0.0, -0.5)],
+        ..Default::default()
+    };
+    let (r, _, _) = analyze(&topo, &field);
+    assert_eq!(r.defects[0].orientation(), None);
+}
+
+/// Frames that do not fit the mesh are errors, not panics.
+#[test]
+fn bad_frames_are_errors() {
+    let topo = MeshTopology::o_grid(3, 8, 2);
+    let (x, y) = circle_nodes(&topo, (0.0, 0.0), 1.0, 2.0);
+    let (d11, mut d12) = SyntheticField::default().sample(&x, &y);
+    let mut a = FrameAnalyzer::new(topo);
+    assert!(matches!(
+        a.analyze(&x[1..], &y, &d11, &d12),
+        Err(FrameError::Length { name: "x", .. })
+    ));
+    d12[5] = f64::NAN;
+    assert_eq!(
+        a.analyze(&x, &y, &d11, &d12).unwrap_err(),
+        FrameError::NonFinite {
+            name: "d12",
+            node: 5
+        }
+    );
+}
