@@ -40,7 +40,7 @@ pub fn bench_frames(topology: &MeshTopology, n: usize) -> Vec<proto::Frame> {
             };
             for (i, q) in [0.5, -0.5, 0.5, -0.5].into_iter().enumerate() {
                 let phi = s + i as f64 * std::f64::consts::FRAC_PI_2 + 0.3;
-                let rho = 1.45 + 0.1 * (i as f64);
+                let rho = 1.35 + 0.05 * (i as f64);
                 field
                     .defects
                     .push((0.3 + rho * phi.cos(), -0.1 + rho * phi.sin(), q));

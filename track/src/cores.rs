@@ -6,7 +6,7 @@
 //! `f(xi, eta) = sum_ij f_ij l_i(xi) l_j(eta)` (i radial, j angular). A core is
 //! a zero of `Q = D - I/2`, i.e. of `(D11 - 1/2, D12)`: Newton's method in
 //! reference coordinates from the centre of the sub-cell whose winding is
-//! nonzero. The root is accepted if Newton converges to a point within one
+//! nonzero. The root is accepted if Newton converges to a point within half a
 //! sub-cell width of the start cell (a point slightly past the element's
 //! edge is an extrapolation of its polynomial, and is kept); otherwise the core is
 //! placed at the sub-cell centre ([`Core::refined`] tells which). The
@@ -23,7 +23,7 @@ use crate::gll::Lagrange;
 /// A core estimate in one element.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Core {
-    /// Reference coordinate along the ray (radial), in `[-1, 1]` up to one sub-cell of extrapolation.
+    /// Reference coordinate along the ray (radial), in `[-1, 1]` up to half a sub-cell of extrapolation.
     pub xi: f64,
     /// Reference coordinate around the object (angular), likewise.
     pub eta: f64,
@@ -131,12 +131,13 @@ impl CoreFinder {
         let (a0, a1, b0, b1) = (pts[i], pts[i + 1], pts[j], pts[j + 1]);
         let (wa, wb) = (a1 - a0, b1 - b0);
         let (cx, ce) = (0.5 * (a0 + a1), 0.5 * (b0 + b1));
-        // accepted box: the sub-cell grown by one sub-cell width on each side
-        // (a little extrapolation past the element edge is allowed)
-        let lo_a = a0 - wa;
-        let hi_a = a1 + wa;
-        let lo_b = b0 - wb;
-        let hi_b = b1 + wb;
+        // accepted box: the sub-cell grown by half its width on each side (a
+        // little extrapolation past the element edge is allowed), so a start in
+        // one sub-cell cannot land on the core of a defect two sub-cells away
+        let lo_a = a0 - 0.5 * wa;
+        let hi_a = a1 + 0.5 * wa;
+        let lo_b = b0 - 0.5 * wb;
+        let hi_b = b1 + 0.5 * wb;
         let limit = 2.0 * wa.max(wb);
         let (mut xi, mut eta) = (cx, ce);
         let mut converged = false;

@@ -291,3 +291,105 @@ impl Classifier {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::TrackParams;
+
+    fn change(track: usize, q: i32, x: f64, d_object: f64, d_wall: f64) -> Change {
+        Change {
+            track,
+            half_charge: q,
+            x,
+            y: 0.0,
+            d_object,
+            d_wall,
+        }
+    }
+
+    fn one(births: &[Change], deaths: &[Change], dh_o: i32, dh_w: i32) -> Vec<Event> {
+        let mut out = Vec::new();
+        Classifier::new().classify(
+            births,
+            deaths,
+            dh_o,
+            dh_w,
+            &TrackParams::default(),
+            &mut out,
+        );
+        out
+    }
+
+    #[test]
+    fn signs_of_the_boundary_events() {
+        // +1/2 absorbed by the object: m_o rises by 1/2
+        let e = one(&[], &[change(0, 1, 0.0, 0.05, 1.0)], 1, 0);
+        assert_eq!(
+            (e.len(), e[0].kind, e[0].dh_o, e[0].balanced),
+            (1, EventKind::ObjectAbsorption, 1, true)
+        );
+        // +1/2 emitted by the object: m_o falls by 1/2
+        let e = one(&[change(0, 1, 0.0, 0.05, 1.0)], &[], -1, 0);
+        assert_eq!(
+            (e[0].kind, e[0].dh_o, e[0].balanced),
+            (EventKind::ObjectEmission, -1, true)
+        );
+        // -1/2 emitted by the wall: m_wall falls by 1/2
+        let e = one(&[change(0, -1, 0.0, 1.0, 0.05)], &[], 0, -1);
+        assert_eq!(
+            (e[0].kind, e[0].dh_wall, e[0].balanced),
+            (EventKind::WallEmission, -1, true)
+        );
+        // -1/2 absorbed by the wall: m_wall rises by 1/2
+        let e = one(&[], &[change(0, -1, 0.0, 1.0, 0.05)], 0, 1);
+        assert_eq!(
+            (e[0].kind, e[0].dh_wall, e[0].balanced),
+            (EventKind::WallAbsorption, 1, true)
+        );
+    }
+
+    #[test]
+    fn near_both_boundaries_the_measured_change_decides() {
+        // in a narrow gap, nearer the object, but only m_wall changed
+        let e = one(&[], &[change(0, 1, 0.0, 0.05, 0.1)], 0, -1);
+        assert_eq!(
+            (e.len(), e[0].kind, e[0].balanced),
+            (1, EventKind::WallAbsorption, true)
+        );
+        let e = one(&[], &[change(0, 1, 0.0, 0.1, 0.05)], 1, 0);
+        assert_eq!(
+            (e.len(), e[0].kind, e[0].balanced),
+            (1, EventKind::ObjectAbsorption, true)
+        );
+    }
+
+    #[test]
+    fn pairs_first_and_residuals_flagged() {
+        let births = [change(0, 1, 0.0, 1.0, 1.0), change(1, -1, 0.2, 1.0, 1.0)];
+        let e = one(&births, &[], 0, 0);
+        assert_eq!(
+            (e.len(), e[0].kind, e[0].track_a, e[0].track_b),
+            (1, EventKind::PairFormation, Some(0), Some(1))
+        );
+        // m_o changed with no defect near it
+        let e = one(&births, &[], 1, 0);
+        assert_eq!(e.len(), 2);
+        assert_eq!(
+            (e[1].kind, e[1].place, e[1].dh_o, e[1].balanced),
+            (EventKind::Unbalanced, Place::Object, 1, false)
+        );
+        // an object emission whose sign does not match the measured change
+        let e = one(&[change(0, 1, 0.0, 0.05, 1.0)], &[], 1, 0);
+        assert!(e.iter().all(|e| !e.balanced));
+        assert_eq!(e.last().unwrap().dh_o, 2);
+        // two like charges never pair
+        let e = one(
+            &[change(0, 1, 0.0, 1.0, 1.0), change(1, 1, 0.1, 1.0, 1.0)],
+            &[],
+            0,
+            0,
+        );
+        assert!(e.iter().all(|e| e.kind == EventKind::Unbalanced));
+    }
+}
