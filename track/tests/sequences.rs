@@ -284,3 +284,59 @@ fn vanishing_defect_is_unbalanced() {
     assert_eq!(t.tracks[0].death_kind.as_deref(), Some("unbalanced"));
     assert!(!t.summary.warnings.is_empty());
 }
+
+/// The paper's limit-cycle event: a uniform object (`m_o = 0`) sheds two
+/// `-1/2` defects at once and becomes `m_o = +1`; then a `+1/2` appears at
+/// the wall, crosses the bulk and is absorbed by the object (`m_o = 3/2`).
+#[test]
+fn two_minus_halves_shed_then_plus_half_absorbed() {
+    let xo = (-0.2, 0.1);
+    let d1 = (1.2f64.cos(), 1.2f64.sin());
+    let d2 = ((-1.6f64).cos(), (-1.6f64).sin());
+    let d3 = (2.9f64.cos(), 2.9f64.sin());
+    let fields: Vec<SyntheticField> = (0..12)
+        .map(|i| {
+            let rho = (0.75 + 0.1 * i as f64).min(1.5);
+            // the +1/2 leaves the wall at frame 5 and enters the object at frame 10
+            let rho3 = 1.65 - 0.15 * (i as f64 - 5.0);
+            let mut defects = vec![
+                (xo.0 + rho * d1.0, xo.1 + rho * d1.1, -0.5),
+                (xo.0 + rho * d2.0, xo.1 + rho * d2.1, -0.5),
+            ];
+            if i >= 5 {
+                defects.push((xo.0 + rho3 * d3.0, xo.1 + rho3 * d3.1, 0.5));
+            }
+            SyntheticField {
+                object_centre: xo,
+                object_winding: 1.0,
+                defects,
+                ..Default::default()
+            }
+        })
+        .collect();
+    let t = run(&fields, &[]);
+    let m_o: Vec<f64> = t.objects.iter().map(|o| o.m_o).collect();
+    let m_wall: Vec<f64> = t.objects.iter().map(|o| o.m_wall).collect();
+    println!("m_o {m_o:?}\nm_wall {m_wall:?}\nevents {:#?}", t.events);
+    assert_eq!(&m_o[..5], &[0.0, 0.0, 0.0, 1.0, 1.0]);
+    let kinds: Vec<(&str, u64, f64, f64, bool)> = t
+        .events
+        .iter()
+        .map(|e| (e.kind.as_str(), e.frame, e.dm_o, e.dm_wall, e.balanced))
+        .collect();
+    assert_eq!(&m_o[5..], &[1.0, 1.0, 1.0, 1.0, 1.0, 1.5, 1.5]);
+    assert_eq!(
+        &m_wall[..],
+        &[0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5]
+    );
+    let absorbed_at = 10;
+    assert_eq!(
+        kinds,
+        [
+            ("object_emission", 3, 0.5, 0.0, true),
+            ("object_emission", 3, 0.5, 0.0, true),
+            ("wall_emission", 5, 0.0, 0.5, true),
+            ("object_absorption", absorbed_at, 0.5, 0.0, true),
+        ]
+    );
+}
