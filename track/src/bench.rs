@@ -133,3 +133,28 @@ pub fn bench_track(min_seconds: f64) -> Result<BenchReport, TrackError> {
         end_to_end_fps,
     })
 }
+
+impl std::fmt::Display for BenchReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "track bench: {} nodes per frame, {} frames, {:.2} defects per frame",
+            self.nodes, self.frames, self.defects_per_frame
+        )?;
+        writeln!(
+            f,
+            "  detection + cores + linking: {:>9.0} frames/s",
+            self.track_fps
+        )?;
+        writeln!(
+            f,
+            "  MCAP decode:                 {:>9.0} frames/s",
+            self.decode_fps
+        )?;
+        write!(
+            f,
+            "  decode + track:              {:>9.0} frames/s",
+            self.end_to_end_fps
+        )
+    }
+}

@@ -336,3 +336,27 @@ pub fn track_recording(
         tables,
     })
 }
+
+impl std::fmt::Display for TrackSummary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "tracked {} frames: {} defect observations in {} tracks, {} events ({} unbalanced)",
+            self.n_frames, self.n_defects, self.n_tracks, self.n_events, self.n_unbalanced
+        )?;
+        if !self.identity_failures.is_empty() {
+            write!(
+                f,
+                "; charge identity FAILED on {} frames",
+                self.identity_failures.len()
+            )?;
+        }
+        if self.unrefined_cores > 0 {
+            write!(f, "; {} cores at sub-cell centres", self.unrefined_cores)?;
+        }
+        for w in &self.warnings {
+            write!(f, "\nwarning: {w}")?;
+        }
+        Ok(())
+    }
+}

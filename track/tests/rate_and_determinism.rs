@@ -8,7 +8,8 @@ use activenem_track::{TrackParams, track_recording};
 #[test]
 fn bench_track_reports_rates() {
     let r = bench_track(0.05).unwrap();
-    println!("{r:?}");
+    println!("{r}");
+    assert!(r.to_string().contains("frames/s"));
     assert_eq!(r.nodes, 936);
     assert!((r.defects_per_frame - 4.0).abs() < 1e-12);
     assert!(r.track_fps > 0.0 && r.decode_fps > 0.0 && r.end_to_end_fps > 0.0);
@@ -34,4 +35,9 @@ fn same_input_same_tables() {
         assert_eq!(fa, fb, "{name} differs between two runs");
     }
     assert_eq!(sa.tables.len(), sb.tables.len());
+    assert!(
+        sa.to_string()
+            .starts_with("tracked 30 frames: 120 defect observations in 4 tracks"),
+        "{sa}"
+    );
 }
