@@ -118,6 +118,8 @@ pub struct FrameDefects {
     pub other: Vec<(u32, u32, u32, i32)>,
     /// Largest lam1 over the nodes.
     pub lam1_max: f64,
+    /// Smallest lam1 over the nodes.
+    pub lam1_min: f64,
 }
 
 /// Analyses frames on one mesh, reusing its buffers from frame to frame.
@@ -185,14 +187,18 @@ impl FrameAnalyzer {
             }
         }
         let mut lam1_max = f64::NEG_INFINITY;
+        let mut lam1_min = f64::INFINITY;
         for ((t, &a), &b) in self.theta.iter_mut().zip(d11).zip(d12) {
             *t = director_angle(a, b);
-            lam1_max = lam1_max.max(lam1(a, b));
+            let l = lam1(a, b);
+            lam1_max = lam1_max.max(l);
+            lam1_min = lam1_min.min(l);
         }
         let r = &mut self.result;
         r.defects.clear();
         r.other.clear();
         r.lam1_max = lam1_max;
+        r.lam1_min = lam1_min;
         let theta = &self.theta;
         let mut ch = Charges {
             half_o: loop_half_charge(theta, &self.topology.object_loop),

@@ -61,7 +61,21 @@ impl FrameTracker {
 
     /// Adds a recorded frame as frame number `index`.
     pub fn push_frame(&mut self, index: u64, f: &proto::Frame) -> Result<(), FrameError> {
-        self.push(index, f.t, (f.x_o, f.y_o), &f.x, &f.y, &f.d11, &f.d12)
+        self.push(index, f.t, (f.x_o, f.y_o), &f.x, &f.y, &f.d11, &f.d12)?;
+        // the largest fluid speed, when the velocity was recorded
+        let u_max = if f.u_x.is_empty() || f.u_x.len() != f.u_y.len() {
+            f64::NAN
+        } else {
+            f.u_x
+                .iter()
+                .zip(&f.u_y)
+                .map(|(a, b)| a.hypot(*b))
+                .fold(0.0, f64::max)
+        };
+        if let Some(row) = self.out.objects.last_mut() {
+            row.u_max = u_max;
+        }
+        Ok(())
     }
 
     /// Adds frame `index` at time `t` with object centre `x_o`, node
@@ -128,6 +142,8 @@ impl FrameTracker {
             m_o: ch.m_o(),
             m_wall: ch.m_wall(),
             lam1_max: found.lam1_max,
+            lam1_min: found.lam1_min,
+            u_max: f64::NAN,
             n_plus: ch.n_plus,
             n_minus: ch.n_minus,
             n_other: ch.n_other,
