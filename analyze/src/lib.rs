@@ -1,2 +1,28 @@
 //! Analysis of tracked runs: outcome labels, periods, amplitudes, fixed points,
 //! parameter studies and plots. Depends on `activenem-schemas`, never on the solver.
+//!
+//! - [`classify::analyze_series`]: the per-run analysis, a pure function on
+//!   arrays ([`series::RunSeries`]).
+//! - [`read::read_run`]: a run folder's tables through polars lazy scans.
+//! - [`analyze_runs`]: many run folders to `summary.parquet`, `report.md`
+//!   and `plots/`, with the parameter study across them.
+//! - [`plot`]: the figures, and generic charts other stages call
+//!   ([`plot::work_precision_chart`], [`plot::line_chart`]).
+
+pub mod classify;
+pub mod error;
+pub mod params;
+pub mod plot;
+pub mod read;
+pub mod report;
+pub mod run;
+pub mod series;
+pub mod signal;
+pub mod study;
+
+pub use classify::{Outcome, RunAnalysis, analyze_series};
+pub use error::AnalyzeError;
+pub use params::AnalyzeParams;
+pub use plot::{WorkPrecisionPoint, line_chart, work_precision_chart};
+pub use run::{AnalyzeReport, analyze_runs};
+pub use series::{Event, RunSeries};

@@ -1,0 +1,425 @@
+//! Figures, drawn with plotters into SVG and PNG side by side. The vendored
+//! DejaVu Sans font is registered on first use (no system fonts needed).
+//!
+//! Generic charts other stages call: [`line_chart`] (force curves and the
+//! like) and [`work_precision_chart`] (error against cost, log-log, one
+//! series per method). The per-run figures are in [`run`], the
+//! parameter-dependence chart is [`dependence_chart`].
+
+pub mod run;
+
+use crate::error::AnalyzeError;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+
+static FONT: &[u8] = include_bytes!("../../fonts/DejaVuSans.ttf");
+static REGISTER: Once = Once::new();
+
+/// Registers the vendored font as `sans-serif` (normal, bold, italic).
+pub fn register_fonts() {
+    REGISTER.call_once(|| {
+        for style in [
+            FontStyle::Normal,
+            FontStyle::Bold,
+            FontStyle::Italic,
+            FontStyle::Oblique,
+        ] {
+            // The font is vendored and known to parse; a failure would only
+            // leave text undrawn, never panic.
+            let _ = plotters::style::register_font("sans-serif", style, FONT);
+        }
+    });
+}
+
+/// Series colours, fixed for determinism.
+pub const PALETTE: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+];
+
+/// Colour of series `i`.
+pub fn palette(i: usize) -> RGBColor {
+    PALETTE[i % PALETTE.len()]
+}
+
+/// A viridis-like colour for `s` in [0, 1] (time colouring).
+pub fn time_colour(s: f64) -> RGBColor {
+    const A: [(f64, f64, f64); 5] = [
+        (68.0, 1.0, 84.0),
+        (59.0, 82.0, 139.0),
+        (33.0, 145.0, 140.0),
+        (94.0, 201.0, 98.0),
+        (253.0, 231.0, 37.0),
+    ];
+    let s = if s.is_finite() {
+        s.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let x = s * (A.len() - 1) as f64;
+    let i = (x.floor() as usize).min(A.len() - 2);
+    let f = x - i as f64;
+    let c = |a: f64, b: f64| (a + f * (b - a)).round() as u8;
+    RGBColor(
+        c(A[i].0, A[i + 1].0),
+        c(A[i].1, A[i + 1].1),
+        c(A[i].2, A[i + 1].2),
+    )
+}
+
+/// A figure that can draw itself on any plotters backend.
+pub trait Figure {
+    /// Draws the figure; errors as text.
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>;
+}
+
+/// `<stem>.<ext>` (the stem may contain dots).
+fn with_ext(stem: &Path, ext: &str) -> PathBuf {
+    let mut s = stem.as_os_str().to_os_string();
+    s.push(".");
+    s.push(ext);
+    PathBuf::from(s)
+}
+
+/// Draws `fig` to `<stem>.svg` and `<stem>.png`; returns both paths.
+pub fn save(
+    fig: &impl Figure,
+    stem: &Path,
+    size: (u32, u32),
+) -> Result<Vec<PathBuf>, AnalyzeError> {
+    register_fonts();
+    let svg = with_ext(stem, "svg");
+    let png = with_ext(stem, "png");
+    let plot_err = |path: &Path, message: String| AnalyzeError::Plot {
+        path: path.to_path_buf(),
+        message,
+    };
+    {
+        let root = SVGBackend::new(&svg, size).into_drawing_area();
+        fig.draw(&root).map_err(|m| plot_err(&svg, m))?;
+        root.present().map_err(|e| plot_err(&svg, e.to_string()))?;
+    }
+    {
+        let root = BitMapBackend::new(&png, size).into_drawing_area();
+        fig.draw(&root).map_err(|m| plot_err(&png, m))?;
+        root.present().map_err(|e| plot_err(&png, e.to_string()))?;
+    }
+    Ok(vec![svg, png])
+}
+
+/// Converts a plotters error to text.
+pub(crate) fn s<E: std::fmt::Display>(e: E) -> String {
+    e.to_string()
+}
+
+/// A padded range covering the finite values (a unit range around a single
+/// value, `[0, 1]` when there are none).
+pub fn padded_range(values: impl IntoIterator<Item = f64>, pad: f64) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.into_iter().filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    if hi - lo <= 1e-12 * (1.0 + lo.abs()) {
+        let d = 0.5 * lo.abs().max(1e-3);
+        return (lo - d, hi + d);
+    }
+    let d = pad * (hi - lo);
+    (lo - d, hi + d)
+}
+
+/// Lines, one per labelled series.
+struct LineChart<'a> {
+    series: &'a [(String, Vec<(f64, f64)>)],
+    x_label: &'a str,
+    y_label: &'a str,
+    title: &'a str,
+}
+
+impl Figure for LineChart<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        root.fill(&WHITE).map_err(s)?;
+        let (x0, x1) = padded_range(
+            self.series.iter().flat_map(|(_, v)| v.iter().map(|p| p.0)),
+            0.02,
+        );
+        let (y0, y1) = padded_range(
+            self.series.iter().flat_map(|(_, v)| v.iter().map(|p| p.1)),
+            0.05,
+        );
+        let mut chart = ChartBuilder::on(root)
+            .caption(self.title, ("sans-serif", 22))
+            .margin(14)
+            .x_label_area_size(44)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(s)?;
+        chart
+            .configure_mesh()
+            .x_desc(self.x_label)
+            .y_desc(self.y_label)
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(s)?;
+        for (i, (label, pts)) in self.series.iter().enumerate() {
+            let c = palette(i);
+            let pts: Vec<(f64, f64)> = pts
+                .iter()
+                .copied()
+                .filter(|p| p.0.is_finite() && p.1.is_finite())
+                .collect();
+            chart
+                .draw_series(LineSeries::new(pts, c.stroke_width(2)))
+                .map_err(s)?
+                .label(label.as_str())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                });
+        }
+        if !self.series.is_empty() {
+            chart
+                .configure_series_labels()
+                .label_font(("sans-serif", 14))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()
+                .map_err(s)?;
+        }
+        Ok(())
+    }
+}
+
+/// A line chart of labelled series (force curves and the like), saved as
+/// `<path_stem>.svg` and `<path_stem>.png`; returns the files.
+pub fn line_chart(
+    series: &[(String, Vec<(f64, f64)>)],
+    x_label: &str,
+    y_label: &str,
+    title: &str,
+    path_stem: &Path,
+) -> Result<Vec<PathBuf>, AnalyzeError> {
+    save(
+        &LineChart {
+            series,
+            x_label,
+            y_label,
+            title,
+        },
+        path_stem,
+        (900, 600),
+    )
+}
+
+/// One measurement of a work-precision study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WorkPrecisionPoint {
+    /// Method label (one series per label), e.g. `k=3 dt=0.02`.
+    pub method: String,
+    /// Cost: wall time per evaluation or step, seconds.
+    pub cost: f64,
+    /// Error of the observable.
+    pub error: f64,
+}
+
+struct WorkPrecision<'a> {
+    rows: &'a [WorkPrecisionPoint],
+    title: &'a str,
+}
+
+impl Figure for WorkPrecision<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        root.fill(&WHITE).map_err(s)?;
+        let ok: Vec<&WorkPrecisionPoint> = self
+            .rows
+            .iter()
+            .filter(|r| r.cost.is_finite() && r.cost > 0.0 && r.error.is_finite() && r.error > 0.0)
+            .collect();
+        let span = |v: Vec<f64>| {
+            let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            if lo.is_finite() {
+                (lo / 1.5, hi * 1.5)
+            } else {
+                (0.1, 10.0)
+            }
+        };
+        let (x0, x1) = span(ok.iter().map(|r| r.cost).collect());
+        let (y0, y1) = span(ok.iter().map(|r| r.error).collect());
+        let mut chart = ChartBuilder::on(root)
+            .caption(self.title, ("sans-serif", 22))
+            .margin(14)
+            .x_label_area_size(44)
+            .y_label_area_size(80)
+            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+            .map_err(s)?;
+        chart
+            .configure_mesh()
+            .x_desc("time per evaluation / step [s]")
+            .y_desc("error")
+            .label_style(("sans-serif", 14))
+            .x_label_formatter(&|v| format!("{v:.1e}"))
+            .y_label_formatter(&|v| format!("{v:.1e}"))
+            .draw()
+            .map_err(s)?;
+        let mut methods: Vec<&str> = Vec::new();
+        for r in &ok {
+            if !methods.contains(&r.method.as_str()) {
+                methods.push(&r.method);
+            }
+        }
+        for (i, m) in methods.iter().enumerate() {
+            let c = palette(i);
+            let mut pts: Vec<(f64, f64)> = ok
+                .iter()
+                .filter(|r| r.method == *m)
+                .map(|r| (r.cost, r.error))
+                .collect();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+            chart
+                .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))
+                .map_err(s)?
+                .label(*m)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                });
+            chart
+                .draw_series(pts.into_iter().map(|p| Circle::new(p, 4, c.filled())))
+                .map_err(s)?;
+        }
+        if !methods.is_empty() {
+            chart
+                .configure_series_labels()
+                .label_font(("sans-serif", 14))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()
+                .map_err(s)?;
+        }
+        Ok(())
+    }
+}
+
+/// A work-precision chart: error against time per evaluation or step,
+/// log-log, one series per method label (points with positive finite cost
+/// and error only). Saved as `<path_stem>.svg` and `.png`; returns the files.
+pub fn work_precision_chart(
+    rows: &[WorkPrecisionPoint],
+    title: &str,
+    path_stem: &Path,
+) -> Result<Vec<PathBuf>, AnalyzeError> {
+    save(&WorkPrecision { rows, title }, path_stem, (900, 650))
+}
+
+/// A labelled series of points with error bars `(x, y, error)`.
+pub type ErrorSeries = (String, Vec<(f64, f64, f64)>);
+
+struct Dependence<'a> {
+    series: &'a [ErrorSeries],
+    x_label: &'a str,
+    y_label: &'a str,
+    title: &'a str,
+}
+
+impl Figure for Dependence<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        root.fill(&WHITE).map_err(s)?;
+        let all = || self.series.iter().flat_map(|(_, v)| v.iter());
+        let (x0, x1) = padded_range(all().map(|p| p.0), 0.08);
+        let (y0, y1) = padded_range(
+            all().flat_map(|p| {
+                let e = if p.2.is_finite() { p.2.abs() } else { 0.0 };
+                [p.1 - e, p.1 + e]
+            }),
+            0.12,
+        );
+        let mut chart = ChartBuilder::on(root)
+            .caption(self.title, ("sans-serif", 22))
+            .margin(14)
+            .x_label_area_size(44)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(s)?;
+        chart
+            .configure_mesh()
+            .x_desc(self.x_label)
+            .y_desc(self.y_label)
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(s)?;
+        let xw = 0.01 * (x1 - x0);
+        for (i, (label, pts)) in self.series.iter().enumerate() {
+            let c = palette(i);
+            let mut pts: Vec<(f64, f64, f64)> = pts
+                .iter()
+                .copied()
+                .filter(|p| p.0.is_finite() && p.1.is_finite())
+                .collect();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            chart
+                .draw_series(LineSeries::new(
+                    pts.iter().map(|p| (p.0, p.1)),
+                    c.mix(0.5).stroke_width(1),
+                ))
+                .map_err(s)?;
+            chart
+                .draw_series(pts.iter().map(|p| Circle::new((p.0, p.1), 5, c.filled())))
+                .map_err(s)?
+                .label(label.as_str())
+                .legend(move |(x, y)| Circle::new((x + 10, y), 5, c.filled()));
+            let bars = pts
+                .iter()
+                .filter(|p| p.2.is_finite() && p.2 > 0.0)
+                .flat_map(|p| {
+                    let (lo, hi) = (p.1 - p.2.abs(), p.1 + p.2.abs());
+                    [
+                        PathElement::new(vec![(p.0, lo), (p.0, hi)], c.stroke_width(2)),
+                        PathElement::new(vec![(p.0 - xw, lo), (p.0 + xw, lo)], c.stroke_width(2)),
+                        PathElement::new(vec![(p.0 - xw, hi), (p.0 + xw, hi)], c.stroke_width(2)),
+                    ]
+                });
+            chart.draw_series(bars).map_err(s)?;
+        }
+        if !self.series.is_empty() {
+            chart
+                .configure_series_labels()
+                .label_font(("sans-serif", 14))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()
+                .map_err(s)?;
+        }
+        Ok(())
+    }
+}
+
+/// A parameter-dependence chart: points with error bars, one series per
+/// label (e.g. per outcome). Saved as `<path_stem>.svg` and `.png`.
+pub fn dependence_chart(
+    series: &[ErrorSeries],
+    x_label: &str,
+    y_label: &str,
+    title: &str,
+    path_stem: &Path,
+) -> Result<Vec<PathBuf>, AnalyzeError> {
+    save(
+        &Dependence {
+            series,
+            x_label,
+            y_label,
+            title,
+        },
+        path_stem,
+        (900, 600),
+    )
+}
