@@ -24,6 +24,14 @@ fn pm(v: Option<f64>, e: Option<f64>) -> String {
     }
 }
 
+fn with_drift(v: Option<f64>, d: Option<f64>) -> String {
+    match (v, d) {
+        (Some(v), Some(d)) => format!("{v:.5} (drift {d:+.2e})"),
+        (Some(v), None) => format!("{v:.5}"),
+        _ => "–".into(),
+    }
+}
+
 fn g(x: f64) -> String {
     if x.is_finite() {
         format!("{x}")
@@ -42,7 +50,7 @@ fn link(path: &Path, out_dir: &Path) -> String {
 fn summary_table(out: &mut String, rows: &[&SummaryRow]) {
     let _ = writeln!(
         out,
-        "| run | container | alpha | zeta | d_T | x0 | label | window | period T | amplitude r_o^max | r_eq (± drift) | m_o | settled at | events / cycle |"
+        "| run | container | alpha | zeta | d_T | x0 | label | window | period T | amplitude r_o^max | r_eq (drift) | m_o | settled at | events / cycle |"
     );
     let _ = writeln!(
         out,
@@ -64,7 +72,7 @@ fn summary_table(out: &mut String, rows: &[&SummaryRow]) {
             r.window_end,
             pm(r.period, r.period_std),
             pm(r.amplitude, r.amplitude_std),
-            pm(r.r_eq, r.r_eq_drift),
+            with_drift(r.r_eq, r.r_eq_drift),
             num(r.m_o),
             num(r.settle_time),
             num(r.events_per_cycle),
@@ -179,7 +187,7 @@ pub fn write_report(report: &AnalyzeReport, out_dir: &Path, params: &AnalyzePara
         );
         let _ = writeln!(
             o,
-            "| {pname} | run | label | r_eq (± drift) | amplitude | period |\n|---|---|---|---|---|---|"
+            "| {pname} | run | label | r_eq (drift) | amplitude | period |\n|---|---|---|---|---|---|"
         );
         for r in sorted_by(&report.rows, p) {
             let _ = writeln!(
@@ -188,7 +196,7 @@ pub fn write_report(report: &AnalyzeReport, out_dir: &Path, params: &AnalyzePara
                 g(parameter(r, p)),
                 r.run,
                 r.label,
-                pm(r.r_eq, r.r_eq_drift),
+                with_drift(r.r_eq, r.r_eq_drift),
                 pm(r.amplitude, r.amplitude_std),
                 pm(r.period, r.period_std)
             );

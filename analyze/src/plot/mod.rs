@@ -300,6 +300,7 @@ impl Figure for WorkPrecision<'_> {
         if !methods.is_empty() {
             chart
                 .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
                 .label_font(("sans-serif", 14))
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)

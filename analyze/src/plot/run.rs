@@ -67,6 +67,14 @@ impl Figure for RadiusFigure<'_> {
             .label_style(("sans-serif", 14))
             .draw()
             .map_err(s)?;
+        // The window the label was decided on, shaded.
+        let a = self.analysis;
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(a.window_start, 0.0), (a.window_end, r1.max(1e-3))],
+                RGBColor(232, 232, 232).filled(),
+            )))
+            .map_err(s)?;
         let st = stride(t.len());
         let idx: Vec<usize> = (0..t.len()).step_by(st).chain([t.len() - 1]).collect();
         let span = (t1 - t0).max(1e-300);
@@ -79,17 +87,6 @@ impl Figure for RadiusFigure<'_> {
                 )
             }))
             .map_err(s)?;
-        // The window the label was decided on.
-        let a = self.analysis;
-        let grey = RGBColor(120, 120, 120);
-        for tw in [a.window_start, a.window_end] {
-            chart
-                .draw_series(std::iter::once(PathElement::new(
-                    vec![(tw, 0.0), (tw, r1)],
-                    grey.stroke_width(1),
-                )))
-                .map_err(s)?;
-        }
         if let Some(req) = a.r_eq {
             chart
                 .draw_series(std::iter::once(PathElement::new(
@@ -160,7 +157,7 @@ impl Figure for TrajectoryFigure<'_> {
             chart
                 .draw_series(std::iter::once(PathElement::new(
                     o.clone(),
-                    BLACK.stroke_width(2),
+                    BLACK.stroke_width(1),
                 )))
                 .map_err(s)?;
         }
@@ -232,11 +229,17 @@ impl Figure for ChargeFigure<'_> {
             ),
         ];
         for (panel, (y_label, curves)) in panels.iter().zip(groups.iter()) {
+            // m_o: at least [-1, 1]; counts: from 0 to at least 1.
+            let extra: [f64; 2] = if *y_label == "m_o" {
+                [-1.0, 1.0]
+            } else {
+                [0.0, 1.0]
+            };
             let (y0, y1) = padded_range(
                 curves
                     .iter()
                     .flat_map(|(_, v)| v.iter().copied())
-                    .chain([0.0]),
+                    .chain(extra),
                 0.1,
             );
             let mut chart = ChartBuilder::on(panel)
@@ -319,7 +322,7 @@ impl Figure for EventFigure<'_> {
             .margin(14)
             .x_label_area_size(44)
             .y_label_area_size(150)
-            .build_cartesian_2d(self.t_range.0..self.t_range.1, (0..n).into_segmented())
+            .build_cartesian_2d(self.t_range.0..self.t_range.1, (0..n - 1).into_segmented())
             .map_err(s)?;
         chart
             .configure_mesh()
