@@ -195,12 +195,16 @@ fn settled_from(cycles: &[Cycle], p: &AnalyzeParams) -> usize {
             && (c.r_max / ar - 1.0).abs() <= p.amplitude_tol
     };
     // Walk back from the end; a single cycle out of tolerance between
-    // settled ones (noise) does not end the settled tail, two in a row do.
+    // settled ones (noise) does not end the settled tail, two in a row do,
+    // and so do outliers closer than four cycles apart (an alternating
+    // pattern is a doubled period, not noise).
     let mut i = n;
+    let mut last_outlier: Option<usize> = None;
     while i > 0 {
         if ok(&cycles[i - 1]) {
             i -= 1;
-        } else if i < n && i >= 2 && ok(&cycles[i - 2]) {
+        } else if i < n && i >= 2 && ok(&cycles[i - 2]) && last_outlier.is_none_or(|j| j >= i + 3) {
+            last_outlier = Some(i - 1);
             i -= 2;
         } else {
             break;

@@ -249,6 +249,51 @@ fn continuation_run_is_analysed_in_windows() {
     keep(&out, "ramp");
 }
 
+#[test]
+fn every_label_through_files() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = scenario(&[]);
+    let mut dirs = Vec::new();
+    let mut put = |name: &str, s: RunSeries| {
+        let dir = tmp.path().join(name);
+        write_run(&dir, &s, &[10.0, 20.0], &cfg, "h");
+        dirs.push(dir);
+    };
+    put(
+        "spirograph",
+        epicycle(0.6, 0.25, TAU / 400.0, -TAU / 90.0, 8000.0, 1.0),
+    );
+    put("chaos", lorenz_trajectory(6000.0, 1.0, 10.0));
+    put("short", oscillation(300.0, 0.7, 0.0, 0.0, 400.0, 1.0, 1));
+    let n = 600;
+    let t: Vec<f64> = (0..n).map(|i| i as f64).collect();
+    let mut iso = RunSeries::from_positions(t.clone(), vec![0.2; n], vec![0.0; n]);
+    iso.lam1_min = vec![0.499; n];
+    iso.u_max = vec![0.0; n];
+    put("isotropic", iso);
+    let mut still = RunSeries::from_positions(t, vec![0.2; n], vec![0.0; n]);
+    still.u_max = vec![1e-8; n];
+    put("quiescent", still);
+    let out = tmp.path().join("out");
+    let report = analyze_runs(&dirs, &out, &AnalyzeParams::default()).unwrap();
+    let labels: Vec<&str> = report.rows.iter().map(|r| r.label.as_str()).collect();
+    assert_eq!(
+        labels,
+        [
+            "precessing",
+            "chaotic",
+            "transient",
+            "isotropic",
+            "quiescent"
+        ]
+    );
+    // Same parameters everywhere: no study charts.
+    assert!(report.varying.is_empty() && report.study_plots.is_empty());
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("No parameter varies"));
+    keep(&out, "labels");
+}
+
 fn good_run(dir: &Path) {
     let s = damped_approach(0.3, 0.855, 150.0, 3000.0, 1.0);
     write_run(dir, &s, &[1.0, 2.0], "", "");

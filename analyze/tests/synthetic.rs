@@ -188,3 +188,26 @@ fn deterministic() {
     let b = analyze_series(&s, &[], None, &p());
     assert_eq!(a, b);
 }
+
+#[test]
+fn period_doubled_spirograph_is_precessing_with_the_double_period() {
+    // r_o alternates between high and low peaks (every other pass reaches
+    // the maximum), the direction precesses slowly; never near the centre.
+    let n = 12001;
+    let t: Vec<f64> = (0..n).map(|i| i as f64 * 0.5).collect();
+    let r = |t: f64| 0.55 + 0.2 * (TAU * t / 100.0).cos() + 0.06 * (TAU * t / 200.0).cos();
+    let th = |t: f64| TAU * t / 1500.0;
+    let x = t.iter().map(|&t| r(t) * th(t).cos()).collect();
+    let y = t.iter().map(|&t| r(t) * th(t).sin()).collect();
+    let s = RunSeries::from_positions(t, x, y);
+    let a = analyze_series(&s, &[], None, &p());
+    println!("{a:?}");
+    assert_eq!(a.label, Outcome::Precessing, "{}", a.evidence);
+    assert!(a.evidence.contains("period doubled"), "{}", a.evidence);
+    assert!((a.period.unwrap() - 200.0).abs() < 0.5, "{:?}", a.period);
+    assert!(
+        (a.amplitude.unwrap() - 0.81).abs() < 2e-3,
+        "{:?}",
+        a.amplitude
+    );
+}
