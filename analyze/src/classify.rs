@@ -155,17 +155,18 @@ impl Cycle {
 }
 
 /// Cuts `signal` into cycles at its upward crossings of `level` (hysteresis
-/// `h`) and measures r_o over each.
+/// `h`) and measures r_o over each (`t` sorted ascending).
 pub fn cycles_of(t: &[f64], signal: &[f64], r: &[f64], level: f64, h: f64) -> Vec<Cycle> {
     let c = upward_crossings(t, signal, level, h);
     c.windows(2)
         .filter_map(|w| {
             let half = (w[1] - w[0]) / 24.0;
             let (t_max, r_max) = refined_max(t, r, w[0], w[1], half)?;
-            let r_min = (0..t.len())
-                .filter(|&i| t[i] >= w[0] && t[i] < w[1])
-                .map(|i| r[i])
-                .fold(f64::INFINITY, f64::min);
+            let (lo, hi) = (
+                t.partition_point(|&x| x < w[0]),
+                t.partition_point(|&x| x < w[1]),
+            );
+            let r_min = r[lo..hi].iter().copied().fold(f64::INFINITY, f64::min);
             Some(Cycle {
                 t_start: w[0],
                 t_end: w[1],

@@ -280,6 +280,21 @@ pub fn read_run(dir: &Path) -> Result<RunTables, AnalyzeError> {
             place: ep[i].clone(),
         })
         .collect();
+    let (t0, t1) = (series.t[0], series.t[series.len() - 1]);
+    let tol = 1e-9 * (1.0 + (t1 - t0).abs());
+    if let Some(e) = events
+        .iter()
+        .find(|e| !(e.t >= t0 - tol && e.t <= t1 + tol))
+    {
+        return Err(AnalyzeError::MismatchedRun {
+            path: ev_path,
+            other: obj_path,
+            message: format!(
+                "an event at t = {} lies outside the object table's t in [{t0}, {t1}]",
+                e.t
+            ),
+        });
+    }
     let df = collect(
         lf.group_by([col("kind"), col("place")])
             .agg([len().alias("n")])

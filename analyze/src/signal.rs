@@ -120,23 +120,34 @@ pub fn upward_crossings(t: &[f64], v: &[f64], level: f64, h: f64) -> Vec<f64> {
     out
 }
 
-/// The largest value of `v` over `t0 <= t < t1`, refined by a least-squares
+/// The largest value of `v` over `t0 <= t < t1` (`t` sorted ascending),
+/// refined by a least-squares
 /// parabola through the samples within `half_width` of the largest sample:
 /// returns `(time, value)`, or `None` without samples there.
 pub fn refined_max(t: &[f64], v: &[f64], t0: f64, t1: f64, half_width: f64) -> Option<(f64, f64)> {
-    let idx: Vec<usize> = (0..t.len())
-        .filter(|&i| t[i] >= t0 && t[i] < t1 && v[i].is_finite())
-        .collect();
+    // `t` is sorted: the cycle's samples are a contiguous range.
+    let (lo, hi) = (
+        t.partition_point(|&x| x < t0),
+        t.partition_point(|&x| x < t1),
+    );
+    let idx: Vec<usize> = (lo..hi).filter(|&i| v[i].is_finite()).collect();
     // Centre on the largest local mean (over a third of the half width), so
-    // that one noisy sample does not pull the fit off the peak.
+    // that one noisy sample does not pull the fit off the peak. Two
+    // pointers keep this linear in the number of samples.
+    let w = half_width / 3.0;
+    let (mut a, mut b, mut sum) = (0usize, 0usize, 0.0f64);
     let smooth: Vec<f64> = idx
         .iter()
         .map(|&i| {
-            let (s, k) = idx
-                .iter()
-                .filter(|&&j| (t[j] - t[i]).abs() <= half_width / 3.0)
-                .fold((0.0, 0usize), |(s, k), &j| (s + v[j], k + 1));
-            s / k as f64
+            while b < idx.len() && t[idx[b]] <= t[i] + w {
+                sum += v[idx[b]];
+                b += 1;
+            }
+            while t[idx[a]] < t[i] - w {
+                sum -= v[idx[a]];
+                a += 1;
+            }
+            sum / (b - a) as f64
         })
         .collect();
     let best = (0..idx.len()).max_by(|&a, &b| smooth[a].total_cmp(&smooth[b]))?;

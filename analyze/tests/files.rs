@@ -393,6 +393,13 @@ fn missing_empty_truncated_and_mismatched_tables_are_clear_errors() {
     assert!(matches!(e, AnalyzeError::MismatchedRun { .. }), "{e}");
     assert_names(&e, "events.parquet");
 
+    // Events from another (longer) run.
+    let dir = tmp.path().join("late_events");
+    write_run(&dir, &s, &[1.0, 5000.0], "", "");
+    let e = err_of(&dir);
+    assert!(matches!(e, AnalyzeError::MismatchedRun { .. }), "{e}");
+    assert_names(&e, "events.parquet");
+
     // A run config that is not a scenario.
     let dir = tmp.path().join("bad_config");
     write_run(&dir, &s, &[1.0], "geometry = 3", "");
