@@ -6,7 +6,13 @@ use activenem_sim::mesh::Mesh;
 use activenem_sim::nematic::{InitialField, StepParams, Stepper, initial_d};
 use activenem_sim::stokes::{RigidDof, WallVelocity};
 
-fn stepper(x_o: [f64; 2], field: InitialField, lam1: f64, dt: f64, rigid: [RigidDof; 3]) -> Stepper {
+fn stepper(
+    x_o: [f64; 2],
+    field: InitialField,
+    lam1: f64,
+    dt: f64,
+    rigid: [RigidDof; 3],
+) -> Stepper {
     let mesh = Mesh::new(Container::Circle { r: 2.0 }, 1.0, 3, 16, 3, 1.5).unwrap();
     let (x, y) = mesh.node_positions(x_o);
     let n = x.len();
@@ -39,7 +45,13 @@ fn lam1_nodes(s: &Stepper) -> Vec<f64> {
 fn uniform_d_without_activity_relaxes_to_the_homogeneous_equilibrium() {
     let zeta = 0.7;
     let star = equilibrium(zeta, 0.02).unwrap().lam1_star;
-    let mut s = stepper([0.2, 0.1], InitialField::Uniform(0.4), 0.3, 0.05, [RigidDof::Free; 3]);
+    let mut s = stepper(
+        [0.2, 0.1],
+        InitialField::Uniform(0.4),
+        0.3,
+        0.05,
+        [RigidDof::Free; 3],
+    );
     let p = params(0.0, zeta);
     for _ in 0..400 {
         let f = s.solve_flow(&p).unwrap();
@@ -63,11 +75,17 @@ fn uniform_d_in_solid_body_rotation_rotates_at_the_flow_rate() {
     let omega = 0.2;
     let zeta = 0.7;
     let star = equilibrium(zeta, 0.02).unwrap().lam1_star;
-    let rigid = [RigidDof::Prescribed(0.0), RigidDof::Prescribed(0.0), RigidDof::Prescribed(omega)];
+    let rigid = [
+        RigidDof::Prescribed(0.0),
+        RigidDof::Prescribed(0.0),
+        RigidDof::Prescribed(omega),
+    ];
     let p = params(0.0, zeta);
     let max_err = |dt: f64| {
         let mut s = stepper([0.0, 0.0], InitialField::Uniform(0.0), star, dt, rigid);
-        s.stokes.set_wall_velocity(WallVelocity::Rotation(omega)).unwrap();
+        s.stokes
+            .set_wall_velocity(WallVelocity::Rotation(omega))
+            .unwrap();
         let steps = (2.0 / dt).round() as usize;
         for _ in 0..steps {
             s.advance(&p, p.d_t).unwrap();
@@ -94,7 +112,13 @@ fn uniform_d_in_solid_body_rotation_rotates_at_the_flow_rate() {
 /// for alpha > 0 (mirror symmetry in every direction).
 #[test]
 fn centred_radial_start_keeps_the_object_at_the_centre() {
-    let mut s = stepper([0.0, 0.0], InitialField::Radial, 0.3, 0.02, [RigidDof::Free; 3]);
+    let mut s = stepper(
+        [0.0, 0.0],
+        InitialField::Radial,
+        0.3,
+        0.02,
+        [RigidDof::Free; 3],
+    );
     let p = params(5.0, 0.7);
     let mut umax: f64 = 0.0;
     for _ in 0..100 {
@@ -110,7 +134,13 @@ fn centred_radial_start_keeps_the_object_at_the_centre() {
 /// approach starts), the forces balance and lam1 stays physical.
 #[test]
 fn off_centre_radial_start_moves_the_free_object() {
-    let mut s = stepper([-0.3, 0.0], InitialField::Radial, 0.1, 0.02, [RigidDof::Free; 3]);
+    let mut s = stepper(
+        [-0.3, 0.0],
+        InitialField::Radial,
+        0.1,
+        0.02,
+        [RigidDof::Free; 3],
+    );
     let p = params(5.0, 0.7);
     let t0 = std::time::Instant::now();
     let steps = 100;
@@ -118,8 +148,14 @@ fn off_centre_radial_start_moves_the_free_object() {
     for _ in 0..steps {
         let f = s.solve_flow(&p).unwrap();
         let tot = f.loads.total();
-        let scale = f.loads.active[0].abs().max(f.loads.active[1].abs()).max(1.0);
-        assert!(tot[0].abs() < 1e-9 * scale && tot[1].abs() < 1e-9 * scale, "{tot:?}");
+        let scale = f.loads.active[0]
+            .abs()
+            .max(f.loads.active[1].abs())
+            .max(1.0);
+        assert!(
+            tot[0].abs() < 1e-9 * scale && tot[1].abs() < 1e-9 * scale,
+            "{tot:?}"
+        );
         assert!(f.lam1_min >= 0.0 && f.lam1_max <= 0.5);
         last = Some(f);
         s.advance(&p, p.d_t).unwrap();

@@ -38,7 +38,10 @@ fn run(s: Scenario) -> (MemoryWriter, Ending) {
 fn the_same_scenario_gives_bit_identical_output() {
     let (a, _) = run(coarse(&[]));
     let (b, _) = run(coarse(&[]));
-    let (mut a, mut b) = (a.store.lock().unwrap().clone(), b.store.lock().unwrap().clone());
+    let (mut a, mut b) = (
+        a.store.lock().unwrap().clone(),
+        b.store.lock().unwrap().clone(),
+    );
     assert_eq!(a.frames.len(), 5);
     assert!(a.finished);
     // the only field that is not a function of the scenario: wall time
@@ -53,18 +56,38 @@ fn restart_from_a_checkpoint_is_bit_for_bit() {
     let (whole, _) = run(coarse(&["run.t_end=2"]));
     let (first, ending) = run(coarse(&["run.t_end=1"]));
     assert_eq!(ending, Ending::EndTime);
-    let ck = first.store.lock().unwrap().checkpoints.last().unwrap().clone();
+    let ck = first
+        .store
+        .lock()
+        .unwrap()
+        .checkpoints
+        .last()
+        .unwrap()
+        .clone();
     assert_eq!(ck.step, 20);
     let mut sim = Simulation::new(coarse(&["run.t_end=2"])).unwrap();
     sim.restore(&ck).unwrap();
     let rest = MemoryWriter::default();
     sim.add_writer(Box::new(rest.clone()));
     sim.run(|_| {}).unwrap();
-    let (whole, rest) = (whole.store.lock().unwrap().clone(), rest.store.lock().unwrap().clone());
-    let tail: Vec<_> = whole.frames.iter().filter(|f| f.step >= ck.step).cloned().collect();
+    let (whole, rest) = (
+        whole.store.lock().unwrap().clone(),
+        rest.store.lock().unwrap().clone(),
+    );
+    let tail: Vec<_> = whole
+        .frames
+        .iter()
+        .filter(|f| f.step >= ck.step)
+        .cloned()
+        .collect();
     assert_eq!(tail.len(), 5);
     assert_eq!(rest.frames, tail, "frames after the restart differ");
-    let tail: Vec<_> = whole.objects.iter().filter(|o| o.step >= ck.step).copied().collect();
+    let tail: Vec<_> = whole
+        .objects
+        .iter()
+        .filter(|o| o.step >= ck.step)
+        .copied()
+        .collect();
     assert_eq!(rest.objects, tail);
     // and a checkpoint with another dt is refused
     let mut other = Simulation::new(coarse(&["discretisation.dt=0.04"])).unwrap();
@@ -85,7 +108,12 @@ fn every_smoke_scenario_runs_to_completion() {
             let rec = mem.store.lock().unwrap();
             let last = rec.frames.last().unwrap();
             assert!((last.t - t_end).abs() < 1e-9, "{name}: ended at {}", last.t);
-            assert!(rec.diagnostics.iter().all(|d| d.lam1_min >= 0.0 && d.lam1_max <= 0.5), "{name}");
+            assert!(
+                rec.diagnostics
+                    .iter()
+                    .all(|d| d.lam1_min >= 0.0 && d.lam1_max <= 0.5),
+                "{name}"
+            );
             names.push(name);
         }
     }
@@ -97,13 +125,20 @@ fn every_smoke_scenario_runs_to_completion() {
 #[test]
 fn object_position_converges_at_second_order_in_time() {
     let x_at = |dt: f64| {
-        let s = coarse(&[&format!("discretisation.dt={dt}"), "run.output_interval=1", "run.checkpoint_interval=1"]);
+        let s = coarse(&[
+            &format!("discretisation.dt={dt}"),
+            "run.output_interval=1",
+            "run.checkpoint_interval=1",
+        ]);
         let (mem, _) = run(s);
         let f = mem.store.lock().unwrap().frames.last().unwrap().clone();
         assert!((f.t - 1.0).abs() < 1e-12);
         f.x_o
     };
-    let xs: Vec<f64> = [0.04, 0.02, 0.01, 0.005].iter().map(|&dt| x_at(dt)).collect();
+    let xs: Vec<f64> = [0.04, 0.02, 0.01, 0.005]
+        .iter()
+        .map(|&dt| x_at(dt))
+        .collect();
     let d: Vec<f64> = xs.windows(2).map(|w| (w[0] - w[1]).abs()).collect();
     let orders: Vec<f64> = d.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
     eprintln!("x_o(1) = {xs:?}\ndifferences {d:?}\norders {orders:?}");
@@ -112,7 +147,12 @@ fn object_position_converges_at_second_order_in_time() {
 
 #[test]
 fn an_unstable_step_stops_the_run_with_a_diagnostic_and_closed_output() {
-    let mut sim = Simulation::new(coarse(&["discretisation.dt=3", "physics.zeta=8", "run.t_end=60"])).unwrap();
+    let mut sim = Simulation::new(coarse(&[
+        "discretisation.dt=3",
+        "physics.zeta=8",
+        "run.t_end=60",
+    ]))
+    .unwrap();
     let mem = MemoryWriter::default();
     sim.add_writer(Box::new(mem.clone()));
     let err = sim.run(|_| {}).unwrap_err();

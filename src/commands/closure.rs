@@ -112,8 +112,8 @@ pub fn homogeneous(args: HomogeneousArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// `activenem bench closure`: the speed-against-accuracy table.
-pub fn bench_closure() -> anyhow::Result<ExitCode> {
+/// `activenem bench closure`: the speed-against-accuracy table and chart.
+pub fn bench_closure(out: &std::path::Path) -> anyhow::Result<ExitCode> {
     let rows = activenem_sim::closure::bench::bench_table();
     println!(
         "{:<16} {:>9} {:>9} {:>14} {:>10} {:>10} {:>12} {:>14}",
@@ -138,6 +138,10 @@ pub fn bench_closure() -> anyhow::Result<ExitCode> {
             r.max_abs_err,
             r.max_rel_err_small
         );
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    for p in super::stages::closure_chart(&rows, &out.join("closure_work_precision"))? {
+        println!("chart: {}", p.display());
     }
     Ok(ExitCode::SUCCESS)
 }

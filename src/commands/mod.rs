@@ -4,6 +4,7 @@ mod check;
 mod closure;
 mod run;
 mod sim;
+mod stages;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -89,12 +90,20 @@ enum Command {
     /// The stable homogeneous (flow-free) equilibrium lam1* and whether
     /// isotropy is stable (it loses stability at zeta = 4 d_R).
     Homogeneous(closure::HomogeneousArgs),
-    /// Benchmarks: tables of speed against accuracy.
+    /// Benchmarks: tables of speed (and accuracy) printed, charts written.
     Bench {
-        /// What to benchmark: `closure`.
-        #[arg(value_parser = ["closure"])]
+        /// What to benchmark: `closure` (ns per evaluation and max error of
+        /// each closure, with a chart), `track` (frames per second),
+        /// `stokes` (assembly, factorization, solve against DOF count).
+        #[arg(value_parser = ["closure", "track", "stokes"])]
         what: String,
+        /// Folder for charts.
+        #[arg(short, long, value_name = "DIR", default_value = "out/bench")]
+        output: PathBuf,
     },
+    /// The 3x3 resistance matrix of the object (force and torque per unit
+    /// U_x, U_y, Omega) at one offset, with the DOF count.
+    Resistance(stages::ResistanceArgs),
     /// Run the long reproduction suite of the paper's numbers.
     Validate {
         /// Only list the validations and their expected run times.
@@ -116,14 +125,17 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Run(args) => run::run(args),
         Command::Check(args) => check::check(args),
         Command::Sim(args) => sim::sim(args),
-        Command::Track { .. } => not_built("track", 5),
-        Command::Analyze { .. } => not_built("analyze", 6),
+        Command::Track { recording, output } => stages::track(&recording, output.as_deref()),
+        Command::Analyze { runs, output } => stages::analyze(&runs, output.as_deref()),
+        Command::Resistance(args) => stages::resistance(args),
         Command::View { .. } => not_built("view", 7),
         Command::Validate { .. } => not_built("validate", 10),
         Command::Closure(args) => closure::closure(args),
         Command::Homogeneous(args) => closure::homogeneous(args),
-        Command::Bench { what } => match what.as_str() {
-            "closure" => closure::bench_closure(),
+        Command::Bench { what, output } => match what.as_str() {
+            "closure" => closure::bench_closure(&output),
+            "track" => stages::bench_track(),
+            "stokes" => stages::bench_stokes(),
             other => unreachable!("clap restricts `bench` to known targets, got {other}"),
         },
     }

@@ -23,12 +23,6 @@ pub struct RunArgs {
     pub scenario_args: ScenarioArgs,
 }
 
-/// The stages `run` chains that are not built yet.
-const NOT_BUILT_STAGES: &[(&str, &str)] = &[
-    ("track", "defect tables (issue 5)"),
-    ("analyze", "outcome labels and report (issue 6)"),
-];
-
 /// Loads the scenario, simulates it into the run folder, runs the stages
 /// built so far.
 pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
@@ -58,8 +52,40 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         report.ending,
         start.elapsed().as_secs_f64()
     );
-    for (stage, what) in NOT_BUILT_STAGES {
-        println!("  {stage:<8} not built  {what}");
+    if report.ending == activenem_sim::simulation::Ending::Interrupted {
+        println!(
+            "  interrupted: resume with `activenem sim --resume {}`",
+            report.mcap.display()
+        );
+        return Ok(sim::exit_code(report.ending));
+    }
+    let start = std::time::Instant::now();
+    let summary = activenem_track::track_recording(
+        &report.mcap,
+        &dir,
+        &activenem_track::TrackParams::default(),
+    )?;
+    println!(
+        "  track    done       object, defects, tracks, events tables ({:.1} s)",
+        start.elapsed().as_secs_f64()
+    );
+    for line in summary.to_string().lines() {
+        println!("             {line}");
+    }
+    let start = std::time::Instant::now();
+    let analysis = activenem_analyze::analyze_runs(
+        std::slice::from_ref(&dir),
+        &dir,
+        &activenem_analyze::AnalyzeParams::default(),
+    )?;
+    println!(
+        "  analyze  done       {} and {} ({:.1} s)",
+        analysis.summary_path.display(),
+        analysis.report_path.display(),
+        start.elapsed().as_secs_f64()
+    );
+    for r in &analysis.rows {
+        println!("             outcome: {} ({})", r.label, r.evidence);
     }
     Ok(sim::exit_code(report.ending))
 }

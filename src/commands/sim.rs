@@ -78,10 +78,9 @@ pub fn simulate(
     let mut sim = Simulation::new(scenario.clone())?;
     let mut writer = start_recording(&partial, &scenario)?;
     if let Some(rec) = resume {
-        let ck = rec
-            .last_checkpoint
-            .as_ref()
-            .with_context(|| format!("{} holds no checkpoint to resume from", rec.path.display()))?;
+        let ck = rec.last_checkpoint.as_ref().with_context(|| {
+            format!("{} holds no checkpoint to resume from", rec.path.display())
+        })?;
         sim.restore(ck)?;
         for f in rec.frames() {
             let f = f?;
@@ -178,10 +177,16 @@ pub fn sim(args: SimArgs) -> anyhow::Result<ExitCode> {
         }
         None => None,
     };
-    let scenario = load_scenario(args.scenario.as_deref(), &args.scenario_args.sets, resume.as_ref())?;
+    let scenario = load_scenario(
+        args.scenario.as_deref(),
+        &args.scenario_args.sets,
+        resume.as_ref(),
+    )?;
     let dir = match (&args.output, &args.resume) {
         (Some(d), _) => d.clone(),
-        (None, Some(p)) => p.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf),
+        (None, Some(p)) => p
+            .parent()
+            .map_or_else(|| PathBuf::from("."), Path::to_path_buf),
         (None, None) => PathBuf::from("out").join(&scenario.name),
     };
     if dir.join("run.mcap").exists() && !args.force && resume.is_none() {

@@ -24,9 +24,44 @@ fn scenarios() -> std::path::PathBuf {
 #[test]
 fn run_with_no_arguments_writes_the_default_run_folder() {
     let dir = tempfile::tempdir().unwrap();
-    let o = activenem(&["run"], dir.path());
+    // the default scenario, shortened: every stage runs
+    let short = [
+        "run",
+        "--set",
+        "run.t_end=1",
+        "--set",
+        "run.output_interval=0.2",
+    ];
+    let o = activenem(&short, dir.path());
     assert!(o.status.success(), "{}", stderr(&o));
     let run = dir.path().join("out/default");
+    for f in [
+        "run.mcap",
+        "object.parquet",
+        "defects.parquet",
+        "tracks.parquet",
+        "events.parquet",
+        "summary.parquet",
+        "report.md",
+    ] {
+        assert!(run.join(f).exists(), "{f} missing");
+    }
+    let (objects, meta) = activenem_schemas::tables::read_table::<
+        activenem_schemas::tables::ObjectRow,
+    >(&run.join("object.parquet"))
+    .unwrap();
+    assert_eq!(objects.len(), 6);
+    // the radial start carries m_o = +1 and no defects
+    assert!(
+        objects
+            .iter()
+            .all(|o| o.m_o == 1.0 && o.n_plus + o.n_minus == 0),
+        "{objects:?}"
+    );
+    assert_eq!(
+        meta.source_hash,
+        Recording::open(&run.join("run.mcap")).unwrap().sha256
+    );
     let rec = Recording::open(&run.join("run.mcap")).unwrap();
     assert!(!rec.truncated);
     assert_eq!(rec.config.scenario_name, "default");
@@ -42,7 +77,14 @@ fn run_with_no_arguments_writes_the_default_run_folder() {
     assert_eq!(std::fs::read(run.join("run.mcap")).unwrap(), before);
     // --force replaces it
     let o = activenem(
-        &["run", "--force", "--set", "physics.alpha=4.8"],
+        &[
+            "run",
+            "--force",
+            "--set",
+            "physics.alpha=4.8",
+            "--set",
+            "run.t_end=0.2",
+        ],
         dir.path(),
     );
     assert!(o.status.success(), "{}", stderr(&o));
@@ -102,13 +144,7 @@ fn check_accepts_every_shipped_scenario() {
 #[test]
 fn stages_not_built_yet_say_so_and_exit_3() {
     let dir = tempfile::tempdir().unwrap();
-    for args in [
-        vec!["sim", "x.toml"],
-        vec!["track", "run.mcap"],
-        vec!["analyze", "out"],
-        vec!["view", "run.mcap"],
-        vec!["validate"],
-    ] {
+    for args in [vec!["view", "run.mcap"], vec!["validate"]] {
         let o = activenem(&args, dir.path());
         assert_eq!(o.status.code(), Some(3), "{args:?}");
         assert!(

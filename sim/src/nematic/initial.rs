@@ -39,7 +39,11 @@ fn splitmix(state: &mut u64) -> f64 {
 
 /// The director angle of `field` at `x` for an object of radius `a` at `x_o`.
 pub fn director_angle(field: InitialField, x: Vec2, x_o: Vec2, a: f64, modes: &[[f64; 4]]) -> f64 {
-    let centre = if x_o[0].hypot(x_o[1]) < a { [0.0, 0.0] } else { x_o };
+    let centre = if x_o[0].hypot(x_o[1]) < a {
+        [0.0, 0.0]
+    } else {
+        x_o
+    };
     let phi_c = (x[1] - centre[1]).atan2(x[0] - centre[0]);
     let phi_o = (x[1] - x_o[1]).atan2(x[0] - x_o[0]);
     match field {

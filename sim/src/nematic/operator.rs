@@ -282,7 +282,13 @@ impl DOperator {
             *o = c * m + d * k;
         }
         let a = SparseColMatRef::new(
-            SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.col_ptr, None, &self.row_idx),
+            SymbolicSparseColMatRef::new_checked(
+                self.n,
+                self.n,
+                &self.col_ptr,
+                None,
+                &self.row_idx,
+            ),
             &self.combined,
         );
         let stack = MemStack::new(&mut self.factor_buf);
@@ -341,7 +347,9 @@ impl DOperator {
         let mat = MatMut::from_column_major_slice_mut(rhs, n, 2);
         llt.solve_in_place_with_conj(Conj::No, mat, Par::Seq, stack);
         if rhs.iter().any(|v| !v.is_finite()) {
-            return Err(OperatorError("the D solve produced a non-finite value".into()));
+            return Err(OperatorError(
+                "the D solve produced a non-finite value".into(),
+            ));
         }
         Ok(())
     }
@@ -349,7 +357,13 @@ impl DOperator {
     /// Assembles `b_i = int phi_i F` from `F` at the quadrature points
     /// (`f`: 2 per point) into `out` (`[b11 | b12]`, 2n), parallel element
     /// kernels into `scratch` (`2 nb` per element), sequential scatter.
-    pub fn load_vector(&self, geom: &QuadGeometry, f: &[f64], scratch: &mut [f64], out: &mut [f64]) {
+    pub fn load_vector(
+        &self,
+        geom: &QuadGeometry,
+        f: &[f64],
+        scratch: &mut [f64],
+        out: &mut [f64],
+    ) {
         let nb = self.tab.nb();
         let nq2 = geom.nq * geom.nq;
         let tab = &self.tab;

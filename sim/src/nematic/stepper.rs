@@ -29,7 +29,9 @@ pub enum StepError {
     #[error("{0}")]
     Operator(#[from] super::operator::OperatorError),
     /// The object came closer to the wall than allowed.
-    #[error("the object reached the wall: gap {gap:.3e} < minimum {min_gap:.3e} at x_o = ({x:.6}, {y:.6})")]
+    #[error(
+        "the object reached the wall: gap {gap:.3e} < minimum {min_gap:.3e} at x_o = ({x:.6}, {y:.6})"
+    )]
     Contact {
         /// The gap.
         gap: f64,
@@ -261,7 +263,7 @@ impl Stepper {
         let n = self.op.n();
         let (d11, d12) = self.state.d.split_at(n);
         let (lam1_min, lam1_max) = lam1_range(d11, d12);
-        if !(lam1_min >= -1e-12) || !lam1_max.is_finite() {
+        if lam1_min.is_nan() || lam1_min < -1e-12 || !lam1_max.is_finite() {
             return Err(StepError::Unphysical { lam1: lam1_min });
         }
         self.fields.b.copy_from_slice(&self.state.b_warm);
@@ -350,7 +352,7 @@ impl Stepper {
             [st.x_o[0] + dt * flow.u[0], st.x_o[1] + dt * flow.u[1]]
         };
         let gap = self.mesh.container.gap(x_next, self.mesh.radius);
-        if !(gap >= self.min_gap) {
+        if gap.is_nan() || gap < self.min_gap {
             return Err(StepError::Contact {
                 gap,
                 min_gap: self.min_gap,

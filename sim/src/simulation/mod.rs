@@ -157,7 +157,16 @@ impl Simulation {
             InitialState::MinusHalf => InitialField::MinusHalf,
             InitialState::Random => InitialField::Random(i.seed),
         };
-        initial_d(field, i.lam1, &x, &y, x_o, scenario.geometry.object_radius, d11, d12);
+        initial_d(
+            field,
+            i.lam1,
+            &x,
+            &y,
+            x_o,
+            scenario.geometry.object_radius,
+            d11,
+            d12,
+        );
         let rigid = scenario.object.dofs().map(|dof| match dof {
             Dof::Free => RigidDof::Free,
             Dof::Prescribed(v) => RigidDof::Prescribed(v),
@@ -344,12 +353,11 @@ impl Simulation {
             let step = self.stepper.state.step;
             let t = self.stepper.state.t;
             let p = params_at(&self.scenario, t);
-            let flow = self.stepper.solve_flow(&p).map_err(|source| SimError::Step {
-                t,
-                step,
-                source,
-            })?;
-            if step % self.frame_every == 0 {
+            let flow = self
+                .stepper
+                .solve_flow(&p)
+                .map_err(|source| SimError::Step { t, step, source })?;
+            if step.is_multiple_of(self.frame_every) {
                 let frame = self.frame();
                 let wall_now = start.elapsed().as_secs_f64();
                 let diag = proto::Diagnostics {
@@ -371,7 +379,7 @@ impl Simulation {
                 self.each_writer(|w| w.frame(&frame))?;
                 self.each_writer(|w| w.diagnostics(&diag))?;
             }
-            if step % self.object_every == 0 {
+            if step.is_multiple_of(self.object_every) {
                 let o = self.object_state(&flow);
                 self.each_writer(|w| w.object(&o))?;
             }
@@ -385,7 +393,8 @@ impl Simulation {
                 slow_since = None;
                 false
             };
-            let out_of_time = stop.wall_time > 0.0 && start.elapsed().as_secs_f64() >= stop.wall_time;
+            let out_of_time =
+                stop.wall_time > 0.0 && start.elapsed().as_secs_f64() >= stop.wall_time;
             let ending = if at_end {
                 Some(Ending::EndTime)
             } else if settled {
@@ -397,7 +406,7 @@ impl Simulation {
             } else {
                 None
             };
-            if step % self.checkpoint_every == 0 || ending.is_some() {
+            if step.is_multiple_of(self.checkpoint_every) || ending.is_some() {
                 let c = self.checkpoint();
                 self.each_writer(|w| w.checkpoint(&c))?;
             }

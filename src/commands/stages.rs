@@ -1,0 +1,205 @@
+//! `activenem track`, `activenem analyze`, `activenem resistance` and the
+//! benches of the track and Stokes stages.
+
+use activenem_analyze::{AnalyzeParams, WorkPrecisionPoint, analyze_runs, work_precision_chart};
+use activenem_sim::geometry::Container;
+use activenem_sim::stokes::{bench_stokes_default, resistance_matrix};
+use activenem_track::{TrackParams, track_recording};
+use anyhow::{Context, bail};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Tracks `recording` into `out` (default: its folder); prints the summary.
+pub fn track(recording: &Path, out: Option<&Path>) -> anyhow::Result<ExitCode> {
+    let dir = out.map_or_else(
+        || {
+            recording
+                .parent()
+                .map_or_else(|| PathBuf::from("."), Path::to_path_buf)
+        },
+        Path::to_path_buf,
+    );
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let summary = track_recording(recording, &dir, &TrackParams::default())?;
+    println!("{summary}");
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Analyses run folders into `out` (default: the single run's folder, or
+/// ./analysis for many).
+pub fn analyze(runs: &[PathBuf], out: Option<&Path>) -> anyhow::Result<ExitCode> {
+    let dir = match (out, runs) {
+        (Some(d), _) => d.to_path_buf(),
+        (None, [one]) => one.clone(),
+        (None, _) => PathBuf::from("analysis"),
+    };
+    let report = analyze_runs(runs, &dir, &AnalyzeParams::default())?;
+    for r in &report.rows {
+        println!(
+            "{:<28} {:<12} T {:>10} amplitude {:>8} r_eq {:>8}  [{:.0}, {:.0}]",
+            r.run,
+            r.label,
+            r.period.map_or("-".into(), |v| format!("{v:.2}")),
+            r.amplitude.map_or("-".into(), |v| format!("{v:.4}")),
+            r.r_eq.map_or("-".into(), |v| format!("{v:.4}")),
+            r.window_start,
+            r.window_end
+        );
+    }
+    println!("summary: {}", report.summary_path.display());
+    println!("report:  {}", report.report_path.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Parses `circle:R`, `ellipse:AxB`, `rounded_square:HrC`.
+pub fn parse_container(spec: &str) -> anyhow::Result<Container> {
+    let bad = || {
+        anyhow::anyhow!(
+            "--container {spec}: expected circle:R, ellipse:AxB or rounded_square:HrC (e.g. circle:2, ellipse:2.2x1.8, rounded_square:1.9r0.2)"
+        )
+    };
+    let (kind, size) = spec.split_once(':').ok_or_else(bad)?;
+    let num = |s: &str| -> anyhow::Result<f64> {
+        let v: f64 = s.trim().parse().map_err(|_| bad())?;
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(bad())
+        }
+    };
+    Ok(match kind {
+        "circle" => Container::Circle { r: num(size)? },
+        "ellipse" => {
+            let (a, b) = size.split_once('x').ok_or_else(bad)?;
+            Container::Ellipse {
+                a: num(a)?,
+                b: num(b)?,
+            }
+        }
+        "rounded_square" => {
+            let (h, c) = size.split_once('r').ok_or_else(bad)?;
+            Container::RoundedSquare {
+                h: num(h)?,
+                c: num(c)?,
+            }
+        }
+        _ => return Err(bad()),
+    })
+}
+
+/// Arguments of `activenem resistance`.
+#[derive(Debug, clap::Args)]
+pub struct ResistanceArgs {
+    /// Container: circle:R, ellipse:AxB or rounded_square:HrC.
+    #[arg(long, default_value = "circle:2")]
+    pub container: String,
+    /// Object offset r_o along x (object centre at (-r_o, 0), as in the paper).
+    #[arg(long, default_value_t = 0.855)]
+    pub ro: f64,
+    /// Object radius a.
+    #[arg(long, default_value_t = 1.0)]
+    pub radius: f64,
+    /// Element order k (2..=6).
+    #[arg(long, default_value_t = 4)]
+    pub k: usize,
+    /// Elements around the object.
+    #[arg(long = "n-theta", default_value_t = 32)]
+    pub n_theta: usize,
+    /// Elements along each ray.
+    #[arg(long = "n-r", default_value_t = 6)]
+    pub n_r: usize,
+    /// Ratio of largest to smallest element along a ray (>= 1).
+    #[arg(long, default_value_t = 2.0)]
+    pub grading: f64,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The 3x3 resistance matrix (force and torque per unit U_x, U_y, Omega).
+pub fn resistance(a: ResistanceArgs) -> anyhow::Result<ExitCode> {
+    let container = parse_container(&a.container)?;
+    if !(2..=6).contains(&a.k) {
+        bail!("--k {}: allowed 2..=6", a.k);
+    }
+    if !(a.ro.is_finite() && a.ro >= 0.0) {
+        bail!("--ro {}: must be a finite offset >= 0", a.ro);
+    }
+    let r = resistance_matrix(
+        container,
+        a.radius,
+        [-a.ro, 0.0],
+        a.k,
+        a.n_theta,
+        a.n_r,
+        a.grading,
+    )
+    .with_context(|| format!("--container {} --ro {}", a.container, a.ro))?;
+    if a.json {
+        println!(
+            "{}",
+            serde_json::json!({"container": a.container, "ro": a.ro, "k": a.k, "n_theta": a.n_theta,
+                "n_r": a.n_r, "n_dofs": r.n_dofs, "matrix": r.matrix, "residual": r.residual})
+        );
+    } else {
+        println!(
+            "resistance at r_o = {} in {} (k = {}, {} x {} elements, {} DOFs); rows F_x, F_y, T; columns U_x, U_y, Omega",
+            a.ro, a.container, a.k, a.n_theta, a.n_r, r.n_dofs
+        );
+        for row in &r.matrix {
+            println!("  {:>16.9} {:>16.9} {:>16.9}", row[0], row[1], row[2]);
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `activenem bench track`.
+pub fn bench_track() -> anyhow::Result<ExitCode> {
+    let report = activenem_track::bench::bench_track(2.0)?;
+    println!("{report}");
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `activenem bench stokes`: assembly, factorization and solve against DOFs.
+pub fn bench_stokes() -> anyhow::Result<ExitCode> {
+    println!(
+        "{:>3} {:>7} {:>4} {:>8} {:>12} {:>10} {:>9} {:>9}",
+        "k", "n_theta", "n_r", "DOFs", "assembly ms", "factor ms", "solve ms", "total ms"
+    );
+    for r in bench_stokes_default(5)? {
+        println!(
+            "{:>3} {:>7} {:>4} {:>8} {:>12.2} {:>10.2} {:>9.2} {:>9.2}",
+            r.k,
+            r.n_theta,
+            r.n_r,
+            r.n_dofs,
+            r.assembly_ms,
+            r.factor_ms,
+            r.solve_ms,
+            r.assembly_ms + r.factor_ms + r.solve_ms
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The closure speed-against-accuracy chart from the bench table.
+pub fn closure_chart(
+    rows: &[activenem_sim::closure::bench::BenchRow],
+    stem: &Path,
+) -> anyhow::Result<Vec<PathBuf>> {
+    let points: Vec<WorkPrecisionPoint> = rows
+        .iter()
+        .map(|r| WorkPrecisionPoint {
+            method: r.closure.to_string(),
+            cost: r.ns_warm * 1e-9,
+            // exact closures are compared with another exact evaluation:
+            // their error is rounding; floor it so it shows on a log axis
+            error: r.max_abs_err.max(1e-16),
+        })
+        .collect();
+    Ok(work_precision_chart(
+        &points,
+        "closures: max error against warm time per evaluation",
+        stem,
+    )?)
+}
