@@ -13,8 +13,9 @@
 //! `e_theta * N_r + e_r`; local node `(i, j)` -> `j (k + 1) + i` with `i`
 //! radial (outward) and `j` angular (counterclockwise), at GLL points.
 
-use crate::fem::gauss_lobatto;
+use crate::fem::{GEOM_STRIDE, gauss_lobatto, geometry_record};
 use crate::geometry::{Container, Vec2};
+use rayon::prelude::*;
 use std::f64::consts::PI;
 
 /// Errors from mesh construction.
@@ -282,6 +283,55 @@ impl Mesh {
         MapPoint {
             x,
             jac: [[dxi[0], deta[0]], [dxi[1], deta[1]]],
+        }
+    }
+
+    /// Geometry records ([`crate::fem::geometry_record`]) at the tensor
+    /// Gauss points `qx` (weights `qw`) of every element for object centre
+    /// `x_o`, point `e * nq^2 + qj * nq + qi`; optionally also the
+    /// mesh-velocity map `dx/dx_o - I` (4 numbers per point), so the mesh
+    /// velocity for object velocity `U` is `U + A U`. Parallel over elements.
+    pub fn quadrature_geometry_into(
+        &self,
+        x_o: Vec2,
+        qx: &[f64],
+        qw: &[f64],
+        records: &mut [f64],
+        mesh_map: Option<&mut [f64]>,
+    ) {
+        let nq = qx.len();
+        let nq2 = nq * nq;
+        let fill = |e: usize, g: &mut [f64], mut a: Option<&mut [f64]>| {
+            let (et, er) = (e / self.n_r, e % self.n_r);
+            for qj in 0..nq {
+                let phi = self.angle(et, qx[qj]);
+                let dir = [phi.cos(), phi.sin()];
+                let hit = self.container.ray(x_o, dir);
+                for qi in 0..nq {
+                    let mp = self.map_with_ray(x_o, er, qx[qi], dir, hit.t, hit.dt_dphi);
+                    let q = qj * nq + qi;
+                    geometry_record(
+                        &mut g[q * GEOM_STRIDE..(q + 1) * GEOM_STRIDE],
+                        mp.x,
+                        mp.jac,
+                        qw[qi] * qw[qj],
+                    );
+                    if let Some(a) = a.as_deref_mut() {
+                        let s = self.s_of(er, qx[qi]).0;
+                        a[4 * q] = s * dir[0] * hit.dt_dp[0];
+                        a[4 * q + 1] = s * dir[0] * hit.dt_dp[1];
+                        a[4 * q + 2] = s * dir[1] * hit.dt_dp[0];
+                        a[4 * q + 3] = s * dir[1] * hit.dt_dp[1];
+                    }
+                }
+            }
+        };
+        let chunks = records.par_chunks_mut(nq2 * GEOM_STRIDE).enumerate();
+        match mesh_map {
+            Some(map) => chunks
+                .zip(map.par_chunks_mut(4 * nq2))
+                .for_each(|((e, g), a)| fill(e, g, Some(a))),
+            None => chunks.for_each(|(e, g)| fill(e, g, None)),
         }
     }
 

@@ -2,7 +2,7 @@
 //! their SPD combination `c M + d_T K` with one symbolic Cholesky analysis
 //! per mesh topology, and the element quadrature geometry they need.
 
-use crate::fem::{GEOM_STRIDE, Lagrange1d, Tabulation, gauss_legendre, geometry_record};
+use crate::fem::{GEOM_STRIDE, Lagrange1d, Tabulation, gauss_legendre};
 use crate::geometry::Vec2;
 use crate::mesh::Mesh;
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -47,36 +47,13 @@ impl QuadGeometry {
 
     /// Fills the geometry for object centre `x_o` (parallel over elements).
     pub fn update(&mut self, mesh: &Mesh, x_o: Vec2) {
-        let nq = self.nq;
-        let nq2 = nq * nq;
-        let (qx, qw) = (&self.qx, &self.qw);
-        self.records
-            .par_chunks_mut(nq2 * GEOM_STRIDE)
-            .zip(self.mesh_map.par_chunks_mut(4 * nq2))
-            .enumerate()
-            .for_each(|(e, (g, a))| {
-                let (et, er) = (e / mesh.n_r, e % mesh.n_r);
-                for qj in 0..nq {
-                    let phi = mesh.angle(et, qx[qj]);
-                    let dir = [phi.cos(), phi.sin()];
-                    let hit = mesh.container.ray(x_o, dir);
-                    for qi in 0..nq {
-                        let mp = mesh.map_with_ray(x_o, er, qx[qi], dir, hit.t, hit.dt_dphi);
-                        let q = qj * nq + qi;
-                        geometry_record(
-                            &mut g[q * GEOM_STRIDE..(q + 1) * GEOM_STRIDE],
-                            mp.x,
-                            mp.jac,
-                            qw[qi] * qw[qj],
-                        );
-                        let s = mesh.s_of(er, qx[qi]).0;
-                        a[4 * q] = s * dir[0] * hit.dt_dp[0];
-                        a[4 * q + 1] = s * dir[0] * hit.dt_dp[1];
-                        a[4 * q + 2] = s * dir[1] * hit.dt_dp[0];
-                        a[4 * q + 3] = s * dir[1] * hit.dt_dp[1];
-                    }
-                }
-            });
+        mesh.quadrature_geometry_into(
+            x_o,
+            &self.qx,
+            &self.qw,
+            &mut self.records,
+            Some(&mut self.mesh_map),
+        );
     }
 
     /// Mesh velocity at point `q` for object velocity `u`.

@@ -32,7 +32,7 @@ pub use linsolve::LinearSolver;
 use linsolve::{LdltState, LuState};
 pub use resistance::{Resistance, resistance_matrix};
 
-use crate::fem::{GEOM_STRIDE, Lagrange1d, Tabulation, gauss_legendre, geometry_record};
+use crate::fem::{GEOM_STRIDE, Lagrange1d, Tabulation, gauss_legendre};
 use crate::geometry::Vec2;
 use crate::mesh::{Mesh, MeshError};
 use faer::linalg::matmul::matmul;
@@ -494,31 +494,8 @@ impl StokesSolver {
     pub fn set_position(&mut self, x_o: Vec2) -> Result<()> {
         self.mesh.check_fit(x_o)?;
         self.x_o = x_o;
-        let nq = self.nq;
-        let nq2 = nq * nq;
-        let mesh = &self.mesh;
-        let (qx, qw) = (&self.qx, &self.qw);
-        self.geom
-            .par_chunks_mut(nq2 * GEOM_STRIDE)
-            .enumerate()
-            .for_each(|(e, g)| {
-                let (et, er) = (e / mesh.n_r, e % mesh.n_r);
-                for qj in 0..nq {
-                    let phi = mesh.angle(et, qx[qj]);
-                    let dir = [phi.cos(), phi.sin()];
-                    let hit = mesh.container.ray(x_o, dir);
-                    for qi in 0..nq {
-                        let mp = mesh.map_with_ray(x_o, er, qx[qi], dir, hit.t, hit.dt_dphi);
-                        let q = qj * nq + qi;
-                        geometry_record(
-                            &mut g[q * GEOM_STRIDE..(q + 1) * GEOM_STRIDE],
-                            mp.x,
-                            mp.jac,
-                            qw[qi] * qw[qj],
-                        );
-                    }
-                }
-            });
+        self.mesh
+            .quadrature_geometry_into(x_o, &self.qx, &self.qw, &mut self.geom, None);
         let (nx, ny) = (&mut self.node_x, &mut self.node_y);
         self.mesh.node_positions_into(x_o, nx, ny);
         self.update_wall_values();
