@@ -390,7 +390,9 @@ impl Recording {
             let Some(topic) = topic else {
                 return Ok(());
             };
-            let index = *counts.entry(topic).and_modify(|c| *c += 1).or_insert(0);
+            let count = counts.entry(topic).or_insert(0);
+            let index = *count;
+            *count += 1;
             match topic {
                 Topic::Config => {
                     config = Some(decode::<proto::RunConfig>(path, topic, index, data)?)

@@ -193,6 +193,11 @@ fn a_killed_writer_is_read_up_to_its_last_complete_chunk() {
         "{:?}",
         rec.warnings
     );
+    assert!(
+        rec.warnings.iter().any(|w| w.contains("1 checkpoints")),
+        "the recovery summary counts the one flushed checkpoint: {:?}",
+        rec.warnings
+    );
     assert_eq!(rec.config, config());
     assert_eq!(rec.last_checkpoint, Some(checkpoint(4)));
     assert!(
