@@ -91,8 +91,9 @@ impl QuadFields {
 
 /// Interpolates nodal `D` to the quadrature points of every element and
 /// evaluates the closure there (warm-started from `out.b`). Parallel over
-/// elements; each point's result depends only on its own inputs, so the
-/// output is deterministic.
+/// elements without allocating; each point's result depends only on its own
+/// inputs, so the output is deterministic (on failure, which failing
+/// element is reported may vary).
 pub fn closure_at_quadrature<C: Closure + Sync + ?Sized>(
     closure: &C,
     tab: &Tabulation,
@@ -105,9 +106,7 @@ pub fn closure_at_quadrature<C: Closure + Sync + ?Sized>(
     use rayon::prelude::*;
     let nb = tab.nb();
     let nq2 = tab.nq * tab.nq;
-    let n_el = elements.len() / nb;
-    let results: Vec<Result<(), ClosureError>> = out
-        .d
+    out.d
         .par_chunks_mut(2 * nq2)
         .zip(out.grad_d.par_chunks_mut(4 * nq2))
         .zip(out.s.par_chunks_mut(5 * nq2))
@@ -115,7 +114,7 @@ pub fn closure_at_quadrature<C: Closure + Sync + ?Sized>(
         .zip(out.b.par_chunks_mut(nq2))
         .zip(out.iters.par_chunks_mut(nq2))
         .enumerate()
-        .map(|(e, (((((d, gd), s), c), b), it))| {
+        .try_for_each(|(e, (((((d, gd), s), c), b), it))| {
             let conn = &elements[e * nb..(e + 1) * nb];
             let g = &geom[e * nq2 * GEOM_STRIDE..(e + 1) * nq2 * GEOM_STRIDE];
             for q in 0..nq2 {
@@ -150,9 +149,6 @@ pub fn closure_at_quadrature<C: Closure + Sync + ?Sized>(
             }
             Ok(())
         })
-        .collect();
-    debug_assert_eq!(results.len(), n_el);
-    results.into_iter().collect()
 }
 
 /// `sigma_f = alpha D - 2 beta zeta (D.D - S:D)` per quadrature point
