@@ -163,3 +163,82 @@ fn an_unstable_step_stops_the_run_with_a_diagnostic_and_closed_output() {
     assert!(rec.finished, "writers are closed on failure");
     assert!(!rec.frames.is_empty());
 }
+
+/// Spatial self-convergence of the object velocity U_x at t = 1 (dt = 0.05
+/// fixed, so the time-discrete solution is the limit), against a reference
+/// at k = 5 on 24 x 4: raising k on the 12 x 2 mesh converges
+/// exponentially, refining the mesh at k = 2 converges at about k + 1.
+/// Measured (this test's stderr, 2026-12-15): reference 7.2720e-4;
+/// p-errors 4.9e-5, 2.8e-6, 9.5e-7, 1.6e-7 for k = 2..5; h-errors at k = 2
+/// 4.9e-5, 6.8e-7, 3.2e-8 (12 x 2, 24 x 4, 48 x 8: orders 6.2, 4.4, above
+/// the asymptotic k + 1 = 3 on these coarse meshes).
+#[test]
+fn object_velocity_converges_under_k_and_mesh_refinement() {
+    let u_at = |k: u32, nt: u32, nr: u32| {
+        let s = coarse(&[
+            &format!("discretisation.k={k}"),
+            &format!("discretisation.n_theta={nt}"),
+            &format!("discretisation.n_r={nr}"),
+            "run.output_interval=1",
+            "run.checkpoint_interval=1",
+        ]);
+        let (mem, _) = run(s);
+        let o = *mem.store.lock().unwrap().objects.last().unwrap();
+        assert!((o.t - 1.0).abs() < 1e-12);
+        o.u_x
+    };
+    let reference = u_at(5, 24, 4);
+    // p-refinement on 12 x 2
+    let ep: Vec<f64> = (2..=5)
+        .map(|k| (u_at(k, 12, 2) - reference).abs())
+        .collect();
+    // h-refinement at k = 2
+    let eh: Vec<f64> = [(12, 2), (24, 4), (48, 8)]
+        .iter()
+        .map(|&(nt, nr)| (u_at(2, nt, nr) - reference).abs())
+        .collect();
+    let orders_h: Vec<f64> = eh.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
+    eprintln!("U_x(1) reference (k = 5, 24 x 4) {reference:e}");
+    eprintln!("  errors under k = 2..5 on 12 x 2: {ep:?}");
+    eprintln!("  errors under h at k = 2: {eh:?}, orders {orders_h:?}");
+    for w in ep.windows(2) {
+        assert!(w[1] < w[0] / 2.5, "no exponential convergence in k: {ep:?}");
+    }
+    assert!(ep[3] < 1e-3 * reference.abs(), "{ep:?}");
+    for o in &orders_h {
+        assert!(*o > 2.7, "h-orders {orders_h:?}: {eh:?}");
+    }
+}
+
+/// The step bench's parts are positive and add up to at most the measured
+/// wall time per step; the production time step is stable over t = 1 and a
+/// hundredfold one is not.
+#[test]
+fn step_bench_splits_the_step_and_stability_trials_tell_stable_from_unstable() {
+    use activenem_sim::simulation::bench::{Trial, bench_step, stability_trial};
+    let s = coarse(&[]);
+    let row = bench_step(&s, 2, 5).unwrap();
+    let p = row.parts;
+    for (name, v) in [
+        ("closure", p.closure),
+        ("stokes assembly", p.stokes_assembly),
+        ("stokes factor", p.stokes_factor),
+        ("stokes solve", p.stokes_solve),
+        ("explicit", p.explicit),
+        ("d assembly", p.d_assembly),
+        ("d factor", p.d_factor),
+        ("d solve", p.d_solve),
+    ] {
+        assert!(v > 0.0, "{name} = {v}");
+    }
+    assert!(
+        p.total() <= row.wall * 1.001,
+        "{} > {}",
+        p.total(),
+        row.wall
+    );
+    assert!(row.output > 0.0);
+    assert_eq!(row.total_dofs, row.stokes_dofs + 2 * row.nodes);
+    assert_eq!(stability_trial(&s, 0.05, 1.0).unwrap(), Trial::Stable);
+    assert_eq!(stability_trial(&s, 5.0, 10.0).unwrap(), Trial::Unstable);
+}

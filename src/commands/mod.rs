@@ -1,5 +1,6 @@
 //! Subcommands. Each stage is its own subcommand; `run` chains them.
 
+mod bench;
 mod check;
 mod closure;
 mod run;
@@ -94,12 +95,26 @@ enum Command {
     Bench {
         /// What to benchmark: `closure` (ns per evaluation and max error of
         /// each closure, with a chart), `track` (frames per second),
-        /// `stokes` (assembly, factorization, solve against DOF count).
-        #[arg(value_parser = ["closure", "track", "stokes"])]
+        /// `stokes` (assembly, factorization, solve against DOF count),
+        /// `step` (ms per full time step against resolution, split into
+        /// closure, Stokes, D and output).
+        #[arg(value_parser = ["closure", "track", "stokes", "step"])]
         what: String,
         /// Folder for charts.
         #[arg(short, long, value_name = "DIR", default_value = "out/bench")]
         output: PathBuf,
+        /// `step` only: timed steps per resolution (after 20 warm-up steps).
+        #[arg(long, value_name = "N", default_value_t = 200)]
+        steps: u64,
+        /// `step` only: also bisect the largest stable dt (over t = 20, to
+        /// 5%) at two resolutions, with and without activity (a few
+        /// minutes).
+        #[arg(long)]
+        stability: bool,
+        /// `step` only: scenario overrides applied to the embedded default
+        /// before each row's resolution, e.g. `--set discretisation.dt=0.01`.
+        #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+        sets: Vec<String>,
     },
     /// The 3x3 resistance matrix of the object (force and torque per unit
     /// U_x, U_y, Omega) at one offset, with the DOF count.
@@ -132,10 +147,21 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Validate { .. } => not_built("validate", 10),
         Command::Closure(args) => closure::closure(args),
         Command::Homogeneous(args) => closure::homogeneous(args),
-        Command::Bench { what, output } => match what.as_str() {
+        Command::Bench {
+            what,
+            output,
+            steps,
+            stability,
+            sets,
+        } => match what.as_str() {
             "closure" => closure::bench_closure(&output),
             "track" => stages::bench_track(),
             "stokes" => stages::bench_stokes(),
+            "step" => bench::bench_step_cmd(&bench::StepBenchOptions {
+                steps,
+                stability,
+                sets,
+            }),
             other => unreachable!("clap restricts `bench` to known targets, got {other}"),
         },
     }

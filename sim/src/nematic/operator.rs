@@ -7,7 +7,8 @@ use crate::geometry::Vec2;
 use crate::mesh::Mesh;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::cholesky::{
-    LltRef, SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky,
+    CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering,
+    factorize_symbolic_cholesky,
 };
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
@@ -160,7 +161,10 @@ impl DOperator {
             sym,
             Side::Upper,
             SymmetricOrdering::Amd,
-            Default::default(),
+            CholeskySymbolicParams {
+                supernodal_flop_ratio_threshold: crate::stokes::supernodal_threshold(),
+                ..Default::default()
+            },
         )
         .map_err(|e| OperatorError(format!("symbolic Cholesky: {e:?}")))?;
         let l_values = vec![0.0; symbolic.len_val()];

@@ -15,6 +15,7 @@ use crate::closure::{Bingham, ClosureError};
 use crate::geometry::Vec2;
 use crate::mesh::Mesh;
 use crate::stokes::{Forcing, ObjectLoads, RigidDof, StokesError, StokesSolver};
+use std::time::Instant;
 
 /// Why a step failed.
 #[derive(Debug, thiserror::Error)]
@@ -123,6 +124,60 @@ pub struct FlowOutput {
     pub gap: f64,
 }
 
+/// Wall seconds spent in each part of the step, summed since the stepper
+/// was made or [`Stepper::reset_timings`] was called. Reading the clock
+/// costs ~20 ns per part, nothing next to the parts.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepTimings {
+    /// Steps (`advance` calls) timed.
+    pub steps: u64,
+    /// Bingham closure at every quadrature point and the active stress.
+    pub closure: f64,
+    /// Stokes: exact geometry at the quadrature points for the new x_o.
+    pub stokes_geometry: f64,
+    /// Stokes: element matrices, ring-0 reduction, scatter.
+    pub stokes_assembly: f64,
+    /// Stokes: numeric factorization.
+    pub stokes_factor: f64,
+    /// Stokes: triangular solves, refinement, loads, post-processing.
+    pub stokes_solve: f64,
+    /// D: velocity and its gradient at the quadrature points, the explicit
+    /// right-hand side and its load vector.
+    pub explicit: f64,
+    /// D: geometry at level n + 1.
+    pub d_geometry: f64,
+    /// D: mass and stiffness assembly at level n + 1.
+    pub d_assembly: f64,
+    /// D: numeric Cholesky factorization of `c M + d_T K`.
+    pub d_factor: f64,
+    /// D: SBDF2 right-hand side and the two solves.
+    pub d_solve: f64,
+}
+
+impl StepTimings {
+    /// Sum of every part.
+    pub fn total(&self) -> f64 {
+        self.closure
+            + self.stokes_geometry
+            + self.stokes_assembly
+            + self.stokes_factor
+            + self.stokes_solve
+            + self.explicit
+            + self.d_geometry
+            + self.d_assembly
+            + self.d_factor
+            + self.d_solve
+    }
+}
+
+/// Seconds since `t0`, resetting `t0` to now.
+fn lap(t0: &mut Instant) -> f64 {
+    let now = Instant::now();
+    let s = now.duration_since(*t0).as_secs_f64();
+    *t0 = now;
+    s
+}
+
 /// The coupled solver. See the module docs.
 pub struct Stepper {
     mesh: Mesh,
@@ -145,6 +200,7 @@ pub struct Stepper {
     flow: Option<FlowOutput>,
     dt: f64,
     min_gap: f64,
+    timings: StepTimings,
 }
 
 impl std::fmt::Debug for Stepper {
@@ -215,6 +271,7 @@ impl Stepper {
             flow: None,
             dt,
             min_gap,
+            timings: StepTimings::default(),
             mesh,
         })
     }
@@ -232,6 +289,16 @@ impl Stepper {
     /// Time step.
     pub fn dt(&self) -> f64 {
         self.dt
+    }
+
+    /// Where the wall time of the steps went (see [`StepTimings`]).
+    pub fn timings(&self) -> StepTimings {
+        self.timings
+    }
+
+    /// Starts the timings from zero.
+    pub fn reset_timings(&mut self) {
+        self.timings = StepTimings::default();
     }
 
     /// Replaces the state (resume from a checkpoint).
@@ -266,6 +333,7 @@ impl Stepper {
         if lam1_min.is_nan() || lam1_min < -1e-12 || !lam1_max.is_finite() {
             return Err(StepError::Unphysical { lam1: lam1_min });
         }
+        let mut t0 = Instant::now();
         self.fields.b.copy_from_slice(&self.state.b_warm);
         closure_at_quadrature(
             &self.closure,
@@ -277,15 +345,20 @@ impl Stepper {
             &mut self.fields,
         )?;
         active_stress(&self.fields, p.alpha, p.beta, p.zeta, &mut self.sigma);
+        self.timings.closure += lap(&mut t0);
         self.stokes.set_position(self.state.x_o)?;
+        self.timings.stokes_geometry += lap(&mut t0);
         self.stokes.assemble(&Forcing {
             beta: p.beta,
             s: Some(&self.fields.s),
             sigma_f: Some(&self.sigma),
             body: None,
         })?;
+        self.timings.stokes_assembly += lap(&mut t0);
         self.stokes.factor()?;
+        self.timings.stokes_factor += lap(&mut t0);
         self.stokes.solve()?;
+        self.timings.stokes_solve += lap(&mut t0);
         let [ux, uy, omega] = self.stokes.rigid_velocity();
         let iters = &self.fields.iters;
         let out = FlowOutput {
@@ -311,6 +384,7 @@ impl Stepper {
         let n = self.op.n();
         let nqt = self.fields.b.len();
         // explicit right-hand side at level n
+        let mut t0 = Instant::now();
         self.stokes
             .fields_at_quadrature(Some(&mut self.uq), None, Some(&mut self.gradq));
         let np = NematicParams {
@@ -337,6 +411,7 @@ impl Stepper {
         }
         self.op
             .load_vector(&self.geom, &self.f, &mut self.scratch, &mut self.b_now);
+        self.timings.explicit += lap(&mut t0);
 
         // object position at level n + 1 (SBDF2, BDF1 start)
         let dt = self.dt;
@@ -363,7 +438,9 @@ impl Stepper {
 
         // implicit diffusion on the mesh at level n + 1
         self.geom_next.update(&self.mesh, x_next);
+        self.timings.d_geometry += lap(&mut t0);
         self.op.assemble(&self.geom_next);
+        self.timings.d_assembly += lap(&mut t0);
         self.rhs.fill(0.0);
         let c0 = if st.has_prev { 1.5 } else { 1.0 };
         for c in 0..2 {
@@ -382,8 +459,12 @@ impl Stepper {
                 }
             }
         }
+        let t_rhs = lap(&mut t0);
         self.op.factor(c0 / dt, d_t_next)?;
+        self.timings.d_factor += lap(&mut t0);
         self.op.solve_two(&mut self.rhs)?;
+        self.timings.d_solve += t_rhs + lap(&mut t0);
+        self.timings.steps += 1;
 
         // shift levels
         let st = &mut self.state;

@@ -8,6 +8,7 @@
 //! the checkpoint due at `n` (the state at level `n`); check the stop
 //! criteria; advance to `n + 1`.
 
+pub mod bench;
 mod writers;
 
 pub use writers::{McapWriter, MemoryWriter, Writer};

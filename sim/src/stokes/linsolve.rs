@@ -5,8 +5,10 @@
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
+use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::linalg::cholesky::{
-    LdltRef, SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky,
+    CholeskySymbolicParams, LdltRef, SymbolicCholesky, SymmetricOrdering,
+    factorize_symbolic_cholesky,
 };
 use faer::sparse::linalg::lu::{LuRef, NumericLu, SymbolicLu, factorize_symbolic_lu};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
@@ -35,6 +37,19 @@ pub(crate) struct LdltState {
     signs: Vec<i8>,
     factor_buf: MemBuffer,
     solve_buf: MemBuffer,
+}
+
+/// Supernodal factorization, always: faer's automatic choice (a flop-ratio
+/// heuristic) picks the simplicial one for our high-order matrices, which
+/// `activenem bench step` measured 4x slower (5.9 ms against 1.4 ms for the
+/// Stokes LDL^T at k = 3, 24 x 4). `ACTIVENEM_SUPERNODAL=0` forces the
+/// simplicial one, `auto` faer's choice, to compare.
+pub fn supernodal_threshold() -> SupernodalThreshold {
+    match std::env::var("ACTIVENEM_SUPERNODAL").as_deref() {
+        Ok("0") => SupernodalThreshold::FORCE_SIMPLICIAL,
+        Ok("auto") => SupernodalThreshold::AUTO,
+        _ => SupernodalThreshold::FORCE_SUPERNODAL,
+    }
 }
 
 pub(crate) fn sym<'a>(
@@ -103,7 +118,10 @@ impl LdltState {
             sym(n, col_ptr, row_idx),
             Side::Lower,
             SymmetricOrdering::Amd,
-            Default::default(),
+            CholeskySymbolicParams {
+                supernodal_flop_ratio_threshold: supernodal_threshold(),
+                ..Default::default()
+            },
         )
         .map_err(|e| format!("{e:?}"))?;
         let factor_buf = MemBuffer::new(

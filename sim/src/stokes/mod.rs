@@ -28,8 +28,8 @@ mod linsolve;
 mod resistance;
 
 pub use bench::{BenchRow, bench_stokes, bench_stokes_default};
-pub use linsolve::LinearSolver;
 use linsolve::{LdltState, LuState};
+pub use linsolve::{LinearSolver, supernodal_threshold};
 pub use resistance::{Resistance, resistance_matrix};
 
 use crate::fem::{GEOM_STRIDE, Lagrange1d, Tabulation, gauss_legendre};

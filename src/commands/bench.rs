@@ -1,0 +1,130 @@
+//! `activenem bench step`: wall time per time step against resolution, split
+//! into its parts, and (with `--stability`) the largest stable time step.
+
+use super::DEFAULT_SCENARIO;
+use activenem_schemas::scenario::Scenario;
+use activenem_sim::simulation::bench::{StepBenchRow, bench_step, largest_stable_dt};
+use anyhow::Context;
+use std::process::ExitCode;
+
+/// Options of `activenem bench step`.
+#[derive(Debug, Clone)]
+pub struct StepBenchOptions {
+    /// Timed steps per resolution.
+    pub steps: u64,
+    /// Also bisect the largest stable dt at two resolutions.
+    pub stability: bool,
+    /// Scenario overrides applied to the embedded default before the
+    /// resolution of each row.
+    pub sets: Vec<String>,
+}
+
+/// The resolutions of the table: (k, n_theta, n_r).
+const RESOLUTIONS: [(u32, u32, u32); 6] = [
+    (2, 32, 4),
+    (3, 24, 4),
+    (3, 32, 6),
+    (4, 24, 4),
+    (3, 48, 8),
+    (5, 24, 4),
+];
+
+fn scenario(sets: &[String], k: u32, n_theta: u32, n_r: u32) -> anyhow::Result<Scenario> {
+    let mut all = sets.to_vec();
+    all.push(format!("discretisation.k={k}"));
+    all.push(format!("discretisation.n_theta={n_theta}"));
+    all.push(format!("discretisation.n_r={n_r}"));
+    Scenario::from_toml_str(DEFAULT_SCENARIO, &all).context("the bench scenario")
+}
+
+fn ms(s: f64) -> f64 {
+    s * 1e3
+}
+
+fn print_row(r: &StepBenchRow) {
+    let p = &r.parts;
+    println!(
+        "{:>2} {:>4}x{:<2} {:>6} {:>6} {:>7.2} | {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>6.2} | {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>6.2} | {:>6.3}",
+        r.k,
+        r.n_theta,
+        r.n_r,
+        r.nodes,
+        r.total_dofs,
+        ms(r.per_step()),
+        ms(p.closure),
+        ms(p.stokes_geometry),
+        ms(p.stokes_assembly),
+        ms(p.stokes_factor),
+        ms(p.stokes_solve),
+        ms(p.explicit),
+        ms(p.d_geometry),
+        ms(p.d_assembly),
+        ms(p.d_factor),
+        ms(p.d_solve),
+        ms(r.output),
+    );
+}
+
+/// `activenem bench step`.
+pub fn bench_step_cmd(opts: &StepBenchOptions) -> anyhow::Result<ExitCode> {
+    if opts.steps == 0 {
+        anyhow::bail!("--steps must be at least 1 (got 0)");
+    }
+    println!(
+        "wall ms per time step of the embedded default scenario (alpha = 5, zeta = 0.7, radial start), {} steps after 20 warm-up steps",
+        opts.steps
+    );
+    println!(
+        "{:>2} {:>7} {:>6} {:>6} {:>7} | {:>6} {:>6} {:>6} {:>6} {:>6} | {:>6} {:>6} {:>6} {:>6} {:>6} | {:>6}",
+        "k",
+        "mesh",
+        "nodes",
+        "DOFs",
+        "step",
+        "clos",
+        "S.geo",
+        "S.asm",
+        "S.fac",
+        "S.sol",
+        "D.expl",
+        "D.geo",
+        "D.asm",
+        "D.fac",
+        "D.sol",
+        "output"
+    );
+    for (k, nt, nr) in RESOLUTIONS {
+        let s = scenario(&opts.sets, k, nt, nr)?;
+        let row = bench_step(&s, 20, opts.steps)?;
+        print_row(&row);
+    }
+    println!(
+        "DOFs: Stokes unknowns (velocity, 3 rigid, pressure) + D11 + D12. S.*: Stokes geometry, assembly, factorization, solve; D.*: explicit right-hand side, geometry, assembly, Cholesky, solves; output: frame through the MCAP writer amortised over the output interval."
+    );
+    if opts.stability {
+        println!();
+        println!(
+            "largest stable dt over t = 20 from the radial start (lam1 = 0.499), bisection to 5%:"
+        );
+        println!(
+            "{:>2} {:>7} {:>8} | {:>12} {:>12}",
+            "k", "mesh", "alpha", "stable dt", "unstable dt"
+        );
+        for (k, nt, nr) in [(3, 24, 4), (3, 32, 6)] {
+            for alpha in [5.0, 0.0] {
+                let mut sets = opts.sets.clone();
+                sets.push(format!("physics.alpha={alpha}"));
+                let s = scenario(&sets, k, nt, nr)?;
+                let (a, b) = largest_stable_dt(&s, 20.0, 0.02, 1.28, 0.05)?;
+                println!(
+                    "{:>2} {:>4}x{:<2} {:>8.1} | {:>12.4} {:>12.4}",
+                    k, nt, nr, alpha, a, b
+                );
+            }
+        }
+        println!(
+            "alpha = 0 has no flow: if its limit equals alpha = 5's, the explicit reaction (alignment, closure, rotational diffusion) terms limit dt, not advection."
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
