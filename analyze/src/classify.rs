@@ -12,7 +12,11 @@
 //! 3. `quiescent`: fluid speed u_max below `u_tol` and object speed below
 //!    `speed_tol` over the window.
 //! 4. `fixed_point`: object speed below `speed_tol`, r_o within `r_tol` of
-//!    its mean and drifting less than `r_tol` over the window.
+//!    its mean and drifting less than `r_tol` over the window; or, for a run
+//!    that ends while still creeping in, a trailing quarter of the run or
+//!    more below `speed_tol` with an exponentially decaying radial speed
+//!    whose remaining approach `u_r / lambda` is below `r_tol` (r_eq is
+//!    then extrapolated).
 //! 5. `limit_cycle`: the signed radius r_s (projection of the centre on the
 //!    principal axis of the window's positions) is periodic: upward mean
 //!    crossings cut it into cycles; at least `min_cycles` consecutive cycles
@@ -275,6 +279,95 @@ fn periodic(cycles: &[Cycle], w0: f64, w1: f64, p: &AnalyzeParams) -> Option<Per
     None
 }
 
+/// The fixed-point test for a run still creeping towards its fixed point
+/// (see the module docs, rule 4): the trailing samples where the object
+/// speed stays below `speed_tol`, at least `min_samples` of them and at
+/// least a quarter of the run; over the later half of that tail the radial
+/// speed `u_r = dr/dt` keeps one sign and `ln |u_r|` is a straight line
+/// (correlation below -0.99) falling at rate `lambda`; then
+/// `r_eq = r_last + u_r,last / lambda` and the label is `fixed_point` if
+/// what is left of the approach, `|r_eq - r_last|`, is below `r_tol`.
+fn exponential_approach(
+    series: &RunSeries,
+    speed_all: &[f64],
+    r_all: &[f64],
+    p: &AnalyzeParams,
+) -> Option<RunAnalysis> {
+    let n = series.len();
+    let mut i0 = n;
+    while i0 > 0 && speed_all[i0 - 1] < p.speed_tol {
+        i0 -= 1;
+    }
+    let (t0, t_last) = (series.t.get(i0).copied()?, series.t[n - 1]);
+    let run_length = t_last - series.t[0];
+    if n - i0 < p.min_samples.max(4) || t_last - t0 < 0.25 * run_length {
+        return None;
+    }
+    let h = i0 + (n - i0) / 2;
+    let mut ts = Vec::with_capacity(n - h);
+    let mut logs = Vec::with_capacity(n - h);
+    let mut sign = 0.0;
+    for i in h..n {
+        let r = r_all[i];
+        if !(r > 0.0) {
+            return None;
+        }
+        let ur = (series.x[i] * series.u_x[i] + series.y[i] * series.u_y[i]) / r;
+        if !ur.is_finite() || ur == 0.0 {
+            return None;
+        }
+        if sign == 0.0 {
+            sign = ur.signum();
+        } else if ur.signum() != sign {
+            return None;
+        }
+        ts.push(series.t[i]);
+        logs.push(ur.abs().ln());
+    }
+    let (_, slope) = line_fit(&ts, &logs);
+    let corr = correlation(&ts, &logs);
+    if !(slope < 0.0 && corr < -0.99) {
+        return None;
+    }
+    let lambda = -slope;
+    let r_last = r_all[n - 1];
+    let ur_last = sign * logs[logs.len() - 1].exp();
+    let r_eq = r_last + ur_last / lambda;
+    let left = r_eq - r_last;
+    if left.abs() >= p.r_tol {
+        return None;
+    }
+    let mut a = RunAnalysis::new(
+        Outcome::FixedPoint,
+        t0,
+        t_last,
+        format!(
+            "object speed < speed_tol {:.1e} since t = {t0:.4}; radial speed decays exponentially at rate {lambda:.4e} (ln|u_r| correlation {corr:.4}); r_eq = r_last + u_r/lambda, {left:.3e} from the last r_o (< r_tol {:.1e})",
+            p.speed_tol, p.r_tol
+        ),
+    );
+    a.r_eq = Some(r_eq);
+    a.r_eq_drift = Some(left);
+    a.settle_time = Some(t0);
+    Some(a)
+}
+
+/// Pearson correlation of two equally long series (0 if either is flat).
+fn correlation(a: &[f64], b: &[f64]) -> f64 {
+    let (ma, mb) = (mean(a), mean(b));
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        sab += (x - ma) * (y - mb);
+        saa += (x - ma) * (x - ma);
+        sbb += (y - mb) * (y - mb);
+    }
+    if saa > 0.0 && sbb > 0.0 {
+        sab / (saa * sbb).sqrt()
+    } else {
+        0.0
+    }
+}
+
 /// Analyses one run. `series` is sorted by time; `event_times` are the
 /// times of its defect events; `window` overrides the default window (the
 /// last `window_fraction` of the run). Samples before the window are used
@@ -385,6 +478,14 @@ pub fn analyze_series(
         a.r_eq_drift = Some(drift);
         a.settle_time =
             settle(&|i| speed_all[i] < p.speed_tol && (r_all[i] - r_eq).abs() < p.r_tol);
+        return done(a);
+    }
+
+    // Fixed point approached exponentially: the run ended before r_o
+    // stopped moving by r_tol over the window, but the object has been
+    // slower than speed_tol for a while and its radial speed decays
+    // exponentially, so the rest of the approach is `u_r / lambda`.
+    if let Some(a) = exponential_approach(series, &speed_all, &r_all, p) {
         return done(a);
     }
 

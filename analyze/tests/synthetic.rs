@@ -88,6 +88,38 @@ fn damped_approach_is_a_fixed_point() {
     assert!(settle > 300.0 && settle < 2000.0, "settled at {settle}");
 }
 
+/// A run that ends while the object still creeps in, as the fixed-point run
+/// at the paper's resolution does (r_o = r_eq + 0.07 e^(-t/47), the decay
+/// time measured there; 2.7e-3 of drift over the last half, 1.2e-4 left at
+/// the end): the window test fails, the exponential-approach test
+/// extrapolates r_eq.
+#[test]
+fn a_run_ending_during_the_exponential_approach_is_a_fixed_point() {
+    let (r_eq, amp, tau) = (0.855, 0.07, 47.0);
+    let t: Vec<f64> = (0..=300).map(|i| i as f64).collect();
+    let x: Vec<f64> = t.iter().map(|t| -(r_eq + amp * (-t / tau).exp())).collect();
+    let mut s = RunSeries::from_positions(t.clone(), x, vec![0.0; t.len()]);
+    s.u_x = t.iter().map(|t| amp / tau * (-t / tau).exp()).collect();
+    s.u_y = vec![0.0; t.len()];
+    let r = s.r();
+    let n = r.len();
+    assert!((r[n - 1] - r[n / 2]).abs() > p().r_tol, "not a late start");
+    let a = analyze_series(&s, &[], None, &p());
+    println!("{a:?}");
+    assert_eq!(a.label, Outcome::FixedPoint, "{}", a.evidence);
+    let found = a.r_eq.unwrap();
+    assert!((found - r_eq).abs() < 1e-9, "r_eq {found}");
+    assert!((a.r_eq_drift.unwrap() - (r_eq - r[n - 1])).abs() < 1e-9);
+    // Still moving at a constant speed below speed_tol: not a fixed point.
+    let slow = RunSeries::from_positions(
+        (0..2000).map(|i| i as f64).collect(),
+        (0..2000).map(|i| 0.5 + 1e-5 * i as f64).collect(),
+        vec![0.0; 2000],
+    );
+    let b = analyze_series(&slow, &[], None, &p());
+    assert_ne!(b.label, Outcome::FixedPoint, "{}", b.evidence);
+}
+
 #[test]
 fn logistic_and_lorenz_are_chaotic() {
     let s = logistic_trajectory(6000.0, 1.0, 20.0);
