@@ -1,5 +1,6 @@
 //! Subcommands. Each stage is its own subcommand; `run` chains them.
 
+mod aligned;
 mod check;
 mod closure;
 mod run;
@@ -94,13 +95,19 @@ enum Command {
     Bench {
         /// What to benchmark: `closure` (ns per evaluation and max error of
         /// each closure, with a chart), `track` (frames per second),
-        /// `stokes` (assembly, factorization, solve against DOF count).
-        #[arg(value_parser = ["closure", "track", "stokes"])]
+        /// `stokes` (assembly, factorization, solve against DOF count),
+        /// `aligned` (wall time of the aligned model's force curve and r_eq).
+        #[arg(value_parser = ["closure", "track", "stokes", "aligned"])]
         what: String,
         /// Folder for charts.
         #[arg(short, long, value_name = "DIR", default_value = "out/bench")]
         output: PathBuf,
     },
+    /// The sharply aligned model (MODEL.md): the wall-ward force on the held
+    /// object against its offset r_o, split into pressure, viscous and active
+    /// parts, the equilibrium r_eq and its stability, and the force plot
+    /// (SVG and PNG).
+    Aligned(aligned::AlignedArgs),
     /// The 3x3 resistance matrix of the object (force and torque per unit
     /// U_x, U_y, Omega) at one offset, with the DOF count.
     Resistance(stages::ResistanceArgs),
@@ -128,6 +135,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Track { recording, output } => stages::track(&recording, output.as_deref()),
         Command::Analyze { runs, output } => stages::analyze(&runs, output.as_deref()),
         Command::Resistance(args) => stages::resistance(args),
+        Command::Aligned(args) => aligned::aligned(args),
         Command::View { .. } => not_built("view", 7),
         Command::Validate { .. } => not_built("validate", 10),
         Command::Closure(args) => closure::closure(args),
@@ -136,6 +144,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
             "closure" => closure::bench_closure(&output),
             "track" => stages::bench_track(),
             "stokes" => stages::bench_stokes(),
+            "aligned" => aligned::bench_aligned(),
             other => unreachable!("clap restricts `bench` to known targets, got {other}"),
         },
     }

@@ -231,3 +231,87 @@ fn homogeneous_reports_the_equilibrium_and_the_isotropic_threshold() {
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("zeta"), "{}", stderr(&o));
 }
+
+#[test]
+fn aligned_prints_the_force_curve_r_eq_and_its_stability_and_plots_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = activenem(
+        &[
+            "aligned",
+            "--alpha",
+            "4.8",
+            "--ro",
+            "0.85:0.89:0.01",
+            "--json",
+            "-o",
+            "plots",
+        ],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["rows"].as_array().unwrap().len(), 5);
+    let eq = &v["equilibria"][0];
+    assert!((eq["r_eq"].as_f64().unwrap() - 0.8711).abs() < 1e-3, "{eq}");
+    assert_eq!(eq["stable"], true);
+    for ext in ["svg", "png"] {
+        let f = dir.path().join(format!("plots/aligned_forces.{ext}"));
+        assert!(
+            std::fs::metadata(&f).unwrap().len() > 1000,
+            "{}",
+            f.display()
+        );
+    }
+    let o = activenem(
+        &[
+            "aligned",
+            "--ro",
+            "0.86:0.88:0.01",
+            "--state",
+            "circumferential",
+        ],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        text.contains("r_eq = 0.871") && text.contains("unstable"),
+        "{text}"
+    );
+
+    for (ro, want) in [
+        ("0.83:1.2:0.005", "[0, 1)"),
+        ("0.83:0.92:0", "STEP must be > 0"),
+        ("0.83:0.92:-0.01", "STEP must be > 0"),
+        ("-0.1:0.5:0.1", "[0, 1)"),
+        ("0.83-0.92", "is not a number"),
+    ] {
+        let o = activenem(&["aligned", &format!("--ro={ro}")], dir.path());
+        assert_eq!(o.status.code(), Some(1), "{ro}");
+        let e = stderr(&o);
+        assert!(e.contains("--ro") && e.contains(want), "{ro}: {e}");
+        assert!(!e.contains("panicked"), "{e}");
+    }
+    let o = activenem(&["aligned", "--k", "9"], dir.path());
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("--k 9"), "{}", stderr(&o));
+
+    let o = activenem(&["aligned", "--help"], dir.path());
+    // clap wraps lines: compare with whitespace collapsed
+    let text = String::from_utf8(o.stdout).unwrap();
+    let text = text.split_whitespace().collect::<Vec<_>>().join(" ");
+    for flag in [
+        "--alpha",
+        "--ro",
+        "--state",
+        "--json",
+        "--output",
+        "default: 4.8",
+        "default: 0.83:0.92:0.005",
+        "default: radial",
+        "default: out/aligned",
+        "object radii",
+    ] {
+        assert!(text.contains(flag), "aligned --help lacks {flag}");
+    }
+}
