@@ -417,7 +417,8 @@ impl AlignedModel {
                 "need 0 < object radius ({a}) < container radius ({r})"
             )));
         }
-        if !((d[0].hypot(d[1]) - 1.0).abs() < 1e-12) {
+        let unit = (d[0].hypot(d[1]) - 1.0).abs() < 1e-12;
+        if !unit {
             return Err(AlignedError::Invalid(format!(
                 "direction {d:?} must be a unit vector"
             )));
