@@ -1,5 +1,6 @@
 //! Subcommands. Each stage is its own subcommand; `run` chains them.
 
+mod aligned;
 mod bench;
 mod check;
 mod closure;
@@ -97,8 +98,9 @@ enum Command {
         /// each closure, with a chart), `track` (frames per second),
         /// `stokes` (assembly, factorization, solve against DOF count),
         /// `step` (ms per full time step against resolution, split into
-        /// closure, Stokes, D and output).
-        #[arg(value_parser = ["closure", "track", "stokes", "step"])]
+        /// closure, Stokes, D and output), `aligned` (wall time of the
+        /// aligned model's force curve and r_eq).
+        #[arg(value_parser = ["closure", "track", "stokes", "step", "aligned"])]
         what: String,
         /// Folder for charts.
         #[arg(short, long, value_name = "DIR", default_value = "out/bench")]
@@ -116,6 +118,11 @@ enum Command {
         #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
         sets: Vec<String>,
     },
+    /// The sharply aligned model (MODEL.md): the wall-ward force on the held
+    /// object against its offset r_o, split into pressure, viscous and active
+    /// parts, the equilibrium r_eq and its stability, and the force plot
+    /// (SVG and PNG).
+    Aligned(aligned::AlignedArgs),
     /// The 3x3 resistance matrix of the object (force and torque per unit
     /// U_x, U_y, Omega) at one offset, with the DOF count.
     Resistance(stages::ResistanceArgs),
@@ -143,6 +150,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Track { recording, output } => stages::track(&recording, output.as_deref()),
         Command::Analyze { runs, output } => stages::analyze(&runs, output.as_deref()),
         Command::Resistance(args) => stages::resistance(args),
+        Command::Aligned(args) => aligned::aligned(args),
         Command::View { .. } => not_built("view", 7),
         Command::Validate { .. } => not_built("validate", 10),
         Command::Closure(args) => closure::closure(args),
@@ -162,6 +170,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
                 stability,
                 sets,
             }),
+            "aligned" => aligned::bench_aligned(),
             other => unreachable!("clap restricts `bench` to known targets, got {other}"),
         },
     }
