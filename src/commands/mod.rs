@@ -5,6 +5,7 @@ mod closure;
 mod run;
 mod sim;
 mod stages;
+mod view;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -66,17 +67,21 @@ enum Command {
         #[arg(short, long, value_name = "DIR")]
         output: Option<PathBuf>,
     },
-    /// Replay a recording in Rerun (build with `--features rerun`).
+    /// Replay a recording in Rerun: the fluid coloured by lam1 and by
+    /// director angle, the object, defects and time series, on timelines of
+    /// simulated time and frame index (build with `--features rerun`).
     View {
         /// The recording to replay.
         recording: PathBuf,
         /// Folder with the track tables, to show defects, tracks and events.
         #[arg(long, value_name = "DIR")]
         tables: Option<PathBuf>,
-        /// Save the Rerun recording to this file instead of spawning a viewer.
-        #[arg(long, value_name = "RUN.RRD")]
+        /// Write the Rerun recording to this file (open it with `rerun
+        /// RUN.RRD`) [default without --spawn: the recording's name with
+        /// .rrd].
+        #[arg(long, value_name = "RUN.RRD", conflicts_with = "spawn")]
         save: Option<PathBuf>,
-        /// Spawn the Rerun viewer.
+        /// Spawn the Rerun viewer (`rerun` on PATH) and stream to it.
         #[arg(long)]
         spawn: bool,
     },
@@ -128,7 +133,12 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Track { recording, output } => stages::track(&recording, output.as_deref()),
         Command::Analyze { runs, output } => stages::analyze(&runs, output.as_deref()),
         Command::Resistance(args) => stages::resistance(args),
-        Command::View { .. } => not_built("view", 7),
+        Command::View {
+            recording,
+            tables,
+            save,
+            spawn,
+        } => view::view(&recording, tables.as_deref(), save.as_deref(), spawn),
         Command::Validate { .. } => not_built("validate", 10),
         Command::Closure(args) => closure::closure(args),
         Command::Homogeneous(args) => closure::homogeneous(args),

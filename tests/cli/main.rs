@@ -144,15 +144,33 @@ fn check_accepts_every_shipped_scenario() {
 #[test]
 fn stages_not_built_yet_say_so_and_exit_3() {
     let dir = tempfile::tempdir().unwrap();
-    for args in [vec!["view", "run.mcap"], vec!["validate"]] {
-        let o = activenem(&args, dir.path());
-        assert_eq!(o.status.code(), Some(3), "{args:?}");
-        assert!(
-            stderr(&o).contains("not been built yet"),
-            "{args:?}: {}",
-            stderr(&o)
-        );
-    }
+    let o = activenem(&["validate"], dir.path());
+    assert_eq!(o.status.code(), Some(3));
+    assert!(stderr(&o).contains("not been built yet"), "{}", stderr(&o));
+}
+
+/// Without the `rerun` feature, `view` says how to get it and exits 3.
+#[cfg(not(feature = "rerun"))]
+#[test]
+fn view_without_the_rerun_feature_says_how_to_build_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = activenem(&["view", "run.mcap"], dir.path());
+    assert_eq!(o.status.code(), Some(3));
+    let e = stderr(&o);
+    assert!(
+        e.contains("not been built") && e.contains("--features rerun"),
+        "{e}"
+    );
+}
+
+/// With the feature, a missing recording is an error (exit 1), not a panic.
+#[cfg(feature = "rerun")]
+#[test]
+fn view_of_a_missing_recording_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = activenem(&["view", "run.mcap", "--save", "x.rrd"], dir.path());
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("run.mcap"), "{}", stderr(&o));
 }
 
 #[test]
