@@ -214,7 +214,7 @@ pub fn thinned<T: Copy>(points: &[T], max: usize) -> Vec<T> {
     }
     let stride = points.len().div_ceil(max - 1);
     let mut out: Vec<T> = points.iter().step_by(stride).copied().collect();
-    if (points.len() - 1) % stride != 0 {
+    if !(points.len() - 1).is_multiple_of(stride) {
         out.push(points[points.len() - 1]);
     }
     out
