@@ -6,6 +6,7 @@
 //!
 //! | entity | what | when |
 //! |---|---|---|
+//! | `world` | view coordinates: X right, Y up, Z towards the viewer | static |
 //! | `world/container` | wall outline (line strip) | static |
 //! | `world/fluid/lam1` | fluid mesh coloured by lam1, black 0 to green 0.5 | triangles static, positions and colours per frame |
 //! | `world/fluid/director_angle` | the same mesh coloured by director angle (cyclic over pi) | as above |
@@ -32,7 +33,7 @@ use re_sdk::blueprint::{
 };
 use re_sdk::log::TimeColumn;
 use re_sdk_types::archetypes::{
-    Arrows3D, LineStrips3D, Mesh3D, Points3D, Scalars, SeriesLines, TextLog,
+    Arrows3D, LineStrips3D, Mesh3D, Points3D, Scalars, SeriesLines, TextLog, ViewCoordinates,
 };
 use re_sdk_types::components::{Color, Radius};
 use std::collections::{BTreeMap, BTreeSet, HashMap};
@@ -284,6 +285,8 @@ pub fn log_run(
         entities: BTreeSet::new(),
     };
 
+    // X right, Y up, Z towards the viewer: the plane z = 0 faces the camera.
+    out.log("world", &ViewCoordinates::RIGHT_HAND_Y_UP(), true)?;
     // Static: the triangles of both fluid meshes.
     let tris = scene::triangles(mesh);
     for entity in ["world/fluid/lam1", "world/fluid/director_angle"] {

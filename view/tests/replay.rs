@@ -57,7 +57,7 @@ fn synthetic_run_with_tables_reads_back_with_every_entity_and_time_point() {
         summary.entities,
         "logged and decoded entities differ"
     );
-    for e in ["world/container", "world/fluid/lam1", "plots/r_o"] {
+    for e in ["world", "world/container", "world/fluid/lam1", "plots/r_o"] {
         assert!(c.static_entities.contains(e), "{e} not static");
     }
     assert!(c.has_blueprint);
