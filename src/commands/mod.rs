@@ -5,6 +5,7 @@ mod closure;
 mod run;
 mod sim;
 mod stages;
+mod sweep;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -104,6 +105,11 @@ enum Command {
     /// The 3x3 resistance matrix of the object (force and torque per unit
     /// U_x, U_y, Omega) at one offset, with the DOF count.
     Resistance(stages::ResistanceArgs),
+    /// Sweeps: a parameter grid, an ensemble of initial conditions or a
+    /// continuation chain over `run`, on this machine (a pool of processes)
+    /// or on a Slurm cluster (a job array); `sweep status DIR` and
+    /// `sweep collect DIR` follow and aggregate it.
+    Sweep(sweep::SweepArgs),
     /// Run the long reproduction suite of the paper's numbers.
     Validate {
         /// Only list the validations and their expected run times.
@@ -128,6 +134,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Track { recording, output } => stages::track(&recording, output.as_deref()),
         Command::Analyze { runs, output } => stages::analyze(&runs, output.as_deref()),
         Command::Resistance(args) => stages::resistance(args),
+        Command::Sweep(args) => sweep::sweep(args),
         Command::View { .. } => not_built("view", 7),
         Command::Validate { .. } => not_built("validate", 10),
         Command::Closure(args) => closure::closure(args),

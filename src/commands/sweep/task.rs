@@ -1,0 +1,176 @@
+//! One point of a sweep, run in its own process (a local child or a Slurm
+//! array task): sim (fresh, resumed after an interruption, or continued from
+//! the previous link of a chain), track, analyze; its status file records
+//! the outcome and the manifest is rebuilt.
+
+use super::manifest::{self, State, Status};
+use super::spec::Point;
+use crate::commands::sim;
+use activenem_schemas::recording::Recording;
+use activenem_schemas::scenario::Scenario;
+use activenem_sim::simulation::Ending;
+use anyhow::{Context, anyhow, bail};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Exit code of a task stopped by Ctrl-C / SIGINT (resumable).
+pub const INTERRUPTED: u8 = 130;
+
+fn host() -> Option<String> {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .ok()
+        .map(|s| s.trim().to_string())
+        .filter(|s| !s.is_empty())
+}
+
+/// The Slurm job of this process, `JOBID_TASK` for array tasks.
+fn slurm_job() -> Option<String> {
+    let var = |k: &str| std::env::var(k).ok().filter(|v| !v.is_empty());
+    match (var("SLURM_ARRAY_JOB_ID"), var("SLURM_ARRAY_TASK_ID")) {
+        (Some(j), Some(t)) => Some(format!("{j}_{t}")),
+        _ => var("SLURM_JOB_ID"),
+    }
+}
+
+/// Runs the point `name` of the sweep in `dir`.
+pub fn task(dir: &Path, name: &str) -> anyhow::Result<ExitCode> {
+    let plan = manifest::read_plan(dir)?;
+    let point = plan
+        .point(name)
+        .with_context(|| format!("the sweep in {} has no point {name}", dir.display()))?
+        .clone();
+    let mut status = manifest::read_status(dir, name);
+    let resume_own = status.state == State::Interrupted;
+    status = Status {
+        state: State::Running,
+        attempts: status.attempts + 1,
+        started: Some(manifest::now()),
+        host: host(),
+        pid: Some(std::process::id()),
+        job: slurm_job().or(status.job),
+        ..Status::default()
+    };
+    manifest::write_status(dir, name, &status)?;
+    let start = std::time::Instant::now();
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        run_point(dir, &point, resume_own)
+    }))
+    .unwrap_or_else(|panic| {
+        let msg = panic
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| panic.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown".into());
+        Err(anyhow!("internal error (a bug, please report it): {msg}"))
+    });
+    status.wall_time_s = Some(start.elapsed().as_secs_f64());
+    status.finished = Some(manifest::now());
+    let code = match outcome {
+        Ok((Ending::Interrupted, t)) => {
+            status.state = State::Interrupted;
+            status.t_reached = t;
+            status.error = Some(format!(
+                "interrupted at t = {}; the next attempt resumes from its checkpoint",
+                t.map_or("?".into(), |t| format!("{t}"))
+            ));
+            println!("{name}: interrupted (resumable)");
+            ExitCode::from(INTERRUPTED)
+        }
+        Ok((ending, t)) => {
+            status.state = State::Done;
+            status.t_reached = t;
+            if ending == Ending::WallTime {
+                status.error = Some("stopped at run.stop.wall_time".into());
+            }
+            println!("{name}: done ({ending:?})");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            status.state = State::Failed;
+            status.error = Some(format!("{e:#}"));
+            eprintln!("{name}: failed: {e:#}");
+            ExitCode::from(1)
+        }
+    };
+    manifest::write_status(dir, name, &status)?;
+    if let Err(e) = manifest::rebuild(dir, &plan) {
+        eprintln!(
+            "warning: the manifest was not rebuilt ({e:#}); `activenem sweep status` rebuilds it"
+        );
+    }
+    Ok(code)
+}
+
+/// Where this attempt starts from.
+fn start_from(
+    dir: &Path,
+    point: &Point,
+    scenario_toml: &str,
+    resume_own: bool,
+) -> anyhow::Result<Option<PathBuf>> {
+    let rd = manifest::run_dir(dir, &point.name);
+    let own = rd.join("run.mcap");
+    let same_scenario =
+        std::fs::read_to_string(rd.join("scenario.toml")).is_ok_and(|t| t == scenario_toml);
+    if resume_own && own.exists() && same_scenario {
+        return Ok(Some(own));
+    }
+    match &point.prev {
+        None => Ok(None),
+        Some(prev) => {
+            let prev_status = manifest::read_status(dir, prev);
+            if prev_status.state != State::Done {
+                bail!(
+                    "not run: the previous link {prev} of the chain is {} (a link resumes from the previous link's checkpoint)",
+                    prev_status.state.as_str()
+                );
+            }
+            Ok(Some(manifest::run_dir(dir, prev).join("run.mcap")))
+        }
+    }
+}
+
+fn run_point(dir: &Path, point: &Point, resume_own: bool) -> anyhow::Result<(Ending, Option<f64>)> {
+    let scenario_toml = point.scenario.clone().map_err(anyhow::Error::msg)?;
+    let scenario = Scenario::from_toml_str(&scenario_toml, &[])?;
+    let rd = manifest::run_dir(dir, &point.name);
+    let from = start_from(dir, point, &scenario_toml, resume_own)?;
+    let rec = match &from {
+        Some(p) => {
+            let rec = Recording::open(p)?;
+            if rec.last_checkpoint.is_none() {
+                if point.prev.is_some() && !p.starts_with(&rd) {
+                    bail!("{} holds no checkpoint to continue from", p.display());
+                }
+                None // an interrupted run without a checkpoint starts again
+            } else {
+                Some(rec)
+            }
+        }
+        None => None,
+    };
+    println!(
+        "{}: {} (t_end = {})",
+        point.name,
+        match (&rec, &from) {
+            (Some(_), Some(p)) => format!("continuing {}", p.display()),
+            _ => "fresh start".into(),
+        },
+        scenario.run.t_end
+    );
+    let report = sim::simulate(scenario, &rd, rec.as_ref())?;
+    drop(rec);
+    let t = Recording::open(&report.mcap)
+        .ok()
+        .and_then(|r| r.last_checkpoint.map(|c| c.t));
+    if report.ending == Ending::Interrupted {
+        return Ok((report.ending, t));
+    }
+    activenem_track::track_recording(&report.mcap, &rd, &activenem_track::TrackParams::default())?;
+    activenem_analyze::analyze_runs(
+        std::slice::from_ref(&rd),
+        &rd,
+        &activenem_analyze::AnalyzeParams::default(),
+    )?;
+    Ok((report.ending, t))
+}
