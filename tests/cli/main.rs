@@ -1,6 +1,8 @@
 //! The `activenem` binary run as a user would: exit codes, messages that
 //! name the offending key, the run folder and what it contains.
 
+mod sweep;
+
 use activenem_schemas::recording::Recording;
 use std::path::Path;
 use std::process::{Command, Output};
@@ -158,7 +160,7 @@ fn stages_not_built_yet_say_so_and_exit_3() {
 #[test]
 fn help_documents_every_flag() {
     for sub in [
-        "run", "sim", "track", "analyze", "view", "check", "validate",
+        "run", "sim", "track", "analyze", "view", "check", "validate", "sweep",
     ] {
         let o = activenem(&[sub, "--help"], Path::new("."));
         assert!(o.status.success());
