@@ -35,6 +35,13 @@ fn smoke_sweep(dir: &Path, name: &str, extra: &str, axes: &str) -> PathBuf {
     file
 }
 
+/// `activenem sweep FILE -o OUT EXTRA...` run in `cwd`.
+fn sweep(file: &Path, out: &Path, extra: &[&str], cwd: &Path) -> std::process::Output {
+    let mut args = vec!["sweep", file.to_str().unwrap(), "-o", out.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    activenem(&args, cwd)
+}
+
 fn stdout(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
@@ -240,10 +247,7 @@ fn sweep_rejects_bad_values_before_anything_runs_naming_the_key() {
     }
     // unknown keys and malformed axes are named too
     std::fs::write(&file, "[[axis]]\nkey = \"physics.alfa\"\nvalues = [1]\n").unwrap();
-    let o = activenem(
-        &["sweep", file.to_str().unwrap(), "-o", out.to_str().unwrap()],
-        tmp.path(),
-    );
+    let o = sweep(&file, &out, &[], tmp.path());
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("physics.alfa"), "{}", stderr(&o));
     std::fs::write(
@@ -251,10 +255,7 @@ fn sweep_rejects_bad_values_before_anything_runs_naming_the_key() {
         "[[axis]]\nkey = \"physics.alpha\"\nrange = { start = 1.0, stop = 2.0 }\n",
     )
     .unwrap();
-    let o = activenem(
-        &["sweep", file.to_str().unwrap(), "-o", out.to_str().unwrap()],
-        tmp.path(),
-    );
+    let o = sweep(&file, &out, &[], tmp.path());
     assert_eq!(o.status.code(), Some(1));
     assert!(
         stderr(&o).contains("physics.alpha") && stderr(&o).contains("range.num"),
@@ -264,16 +265,7 @@ fn sweep_rejects_bad_values_before_anything_runs_naming_the_key() {
     assert!(!out.exists());
     // --skip-invalid runs the valid points; the invalid one fails alone
     let file = smoke_sweep(tmp.path(), "bad", "", bad_k);
-    let o = activenem(
-        &[
-            "sweep",
-            file.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-            "--skip-invalid",
-        ],
-        tmp.path(),
-    );
+    let o = sweep(&file, &out, &["--skip-invalid"], tmp.path());
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let rows = manifest(&out);
     assert_eq!(get(&rows[0], "status"), "done");
@@ -290,10 +282,7 @@ fn sweep_chain_links_resume_in_order_from_the_previous_checkpoint() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("chain");
     let file = sweeps().join("smoke_chain.toml");
-    let o = activenem(
-        &["sweep", file.to_str().unwrap(), "-o", out.to_str().unwrap()],
-        tmp.path(),
-    );
+    let o = sweep(&file, &out, &[], tmp.path());
     assert!(o.status.success(), "{}\n{}", stdout(&o), stderr(&o));
     check_chain(&out);
 }
@@ -389,17 +378,7 @@ fn sweep_ctrl_c_leaves_every_run_resumable() {
         assert!(num(r, "t_reached") < 60.0);
     }
     // the rerun resumes both from their checkpoints and finishes
-    let o = activenem(
-        &[
-            "sweep",
-            file.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-            "-j",
-            "2",
-        ],
-        tmp.path(),
-    );
+    let o = sweep(&file, &out, &["-j", "2"], tmp.path());
     assert!(o.status.success(), "{}\n{}", stdout(&o), stderr(&o));
     for r in manifest(&out) {
         assert_eq!(get(&r, "status"), "done");
@@ -414,12 +393,10 @@ fn sweep_slurm_emit_writes_the_array_script_and_the_chain_dependencies() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("grid");
     let file = sweeps().join("smoke_grid.toml");
-    let o = activenem(
+    let o = sweep(
+        &file,
+        &out,
         &[
-            "sweep",
-            file.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
             "--executor",
             "slurm",
             "--emit",
@@ -449,18 +426,7 @@ fn sweep_slurm_emit_writes_the_array_script_and_the_chain_dependencies() {
     assert!(statuses(&out).iter().all(|(_, s)| s == "pending"));
     let out = tmp.path().join("chain");
     let file = sweeps().join("smoke_chain.toml");
-    let o = activenem(
-        &[
-            "sweep",
-            file.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-            "--executor",
-            "slurm",
-            "--emit",
-        ],
-        tmp.path(),
-    );
+    let o = sweep(&file, &out, &["--executor", "slurm", "--emit"], tmp.path());
     assert!(o.status.success(), "{}", stderr(&o));
     let submit = std::fs::read_to_string(out.join("slurm/submit.sh")).unwrap();
     assert_eq!(
@@ -497,18 +463,7 @@ fn sweep_slurm_array_collect_and_chain_on_a_real_cluster() {
     let out = tmp.path().join("grid");
     let file = sweeps().join("smoke_grid.toml");
     let t0 = Instant::now();
-    let o = activenem(
-        &[
-            "sweep",
-            file.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-            "--executor",
-            "slurm",
-            "--wait",
-        ],
-        tmp.path(),
-    );
+    let o = sweep(&file, &out, &["--executor", "slurm", "--wait"], tmp.path());
     assert!(o.status.success(), "{}\n{}", stdout(&o), stderr(&o));
     println!(
         "slurm array sweep of 4 smoke runs: {:.1} s",
@@ -524,35 +479,14 @@ fn sweep_slurm_array_collect_and_chain_on_a_real_cluster() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(out.join("collect/summary.parquet").exists());
     // rerunning submits nothing
-    let o = activenem(
-        &[
-            "sweep",
-            file.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-            "--executor",
-            "slurm",
-        ],
-        tmp.path(),
-    );
+    let o = sweep(&file, &out, &["--executor", "slurm"], tmp.path());
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stdout(&o).contains("nothing to submit"), "{}", stdout(&o));
 
     let out = tmp.path().join("chain");
     let file = sweeps().join("smoke_chain.toml");
     let t0 = Instant::now();
-    let o = activenem(
-        &[
-            "sweep",
-            file.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-            "--executor",
-            "slurm",
-            "--wait",
-        ],
-        tmp.path(),
-    );
+    let o = sweep(&file, &out, &["--executor", "slurm", "--wait"], tmp.path());
     assert!(o.status.success(), "{}\n{}", stdout(&o), stderr(&o));
     println!(
         "slurm chain of 3 smoke runs: {:.1} s",
