@@ -7,8 +7,15 @@ use activenem_schemas::recording::Recording;
 use std::path::Path;
 use std::process::{Command, Output};
 
+/// The binary under test: cargo's, or `ACTIVENEM_TEST_BIN` (a copy, when
+/// several checkouts share one target dir and may replace cargo's).
+fn bin() -> std::path::PathBuf {
+    std::env::var_os("ACTIVENEM_TEST_BIN")
+        .map_or_else(|| env!("CARGO_BIN_EXE_activenem").into(), Into::into)
+}
+
 fn activenem(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_activenem"))
+    Command::new(bin())
         .args(args)
         .current_dir(cwd)
         .output()
@@ -182,7 +189,7 @@ fn help_documents_every_flag() {
 #[test]
 fn closure_reads_json_lines_and_names_bad_ones() {
     use std::io::Write;
-    let mut child = Command::new(env!("CARGO_BIN_EXE_activenem"))
+    let mut child = Command::new(bin())
         .args(["closure", "--model", "bingham"])
         .stdin(std::process::Stdio::piped())
         .stdout(std::process::Stdio::piped())

@@ -2,7 +2,7 @@
 //! Ctrl-C, chains), the up-front rejection of bad values, the Slurm script,
 //! and (when a Slurm cluster answers) the Slurm executor for real.
 
-use super::{activenem, stderr};
+use super::{activenem, bin, stderr};
 use arrow::array::{Array, Float64Array, StringArray, UInt32Array};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -328,7 +328,7 @@ fn sweep_ctrl_c_leaves_every_run_resumable() {
         "[[axis]]\nkey = \"physics.alpha\"\nvalues = [4.8, 5.0]\n",
     );
     let out = tmp.path().join("long");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_activenem"))
+    let mut child = Command::new(bin())
         .args([
             "sweep",
             file.to_str().unwrap(),
@@ -411,7 +411,7 @@ fn sweep_slurm_emit_writes_the_array_script_and_the_chain_dependencies() {
     );
     assert!(o.status.success(), "{}", stderr(&o));
     let script = std::fs::read_to_string(out.join("slurm/sweep.sbatch")).unwrap();
-    let exe = std::fs::canonicalize(env!("CARGO_BIN_EXE_activenem")).unwrap();
+    let exe = std::fs::canonicalize(bin()).unwrap();
     for want in [
         "#SBATCH --partition=short",
         "#SBATCH --time=00:10:00",

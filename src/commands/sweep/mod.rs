@@ -212,11 +212,9 @@ fn start(args: SweepArgs) -> anyhow::Result<ExitCode> {
         }
         let st = manifest::read_status(&dir, &p.name);
         let live = match (&queued, &st.job, st.state) {
-            (Some(q), Some(job), State::Pending | State::Running) => {
-                let base = job.split('_').next().unwrap_or(job);
-                q.iter()
-                    .any(|j| j == job || j.starts_with(&format!("{base}_[")) || j == base)
-            }
+            (Some(q), Some(job), State::Pending | State::Running) => slurm::is_queued(q, job),
+            // a local run still going (another sweep process on this host)
+            (_, None, State::Running) => task::alive(&st),
             _ => false,
         };
         if live {
@@ -234,7 +232,7 @@ fn start(args: SweepArgs) -> anyhow::Result<ExitCode> {
         n_done,
         todo.len(),
         if skipped_live > 0 {
-            format!(", {skipped_live} still queued in Slurm")
+            format!(", {skipped_live} still queued or running elsewhere")
         } else {
             String::new()
         }
@@ -363,6 +361,7 @@ fn wait(dir: &Path, plan: &Plan, names: &[String]) -> anyhow::Result<ExitCode> {
 fn status(dir: &Path) -> anyhow::Result<ExitCode> {
     let plan = manifest::read_plan(dir)?;
     let statuses = manifest::rebuild(dir, &plan)?;
+    let queued = slurm::queued_jobs();
     println!("sweep {} in {}", plan.name, dir.display());
     println!("{}", counts(&statuses, &plan));
     for (s, p) in statuses.iter().zip(&plan.points) {
@@ -375,6 +374,14 @@ fn status(dir: &Path) -> anyhow::Result<ExitCode> {
                 "  interrupted {} at t = {} (resumes on the next run of the sweep)",
                 p.name,
                 s.t_reached.map_or("?".into(), |t| t.to_string())
+            );
+        } else if matches!(s.state, State::Running | State::Pending)
+            && let (Some(q), Some(job)) = (&queued, &s.job)
+            && !slurm::is_queued(q, job)
+        {
+            println!(
+                "  lost        {}: Slurm job {job} is no longer queued and never reported (cancelled or killed?); rerunning the sweep retries it",
+                p.name
             );
         } else if s.state == State::Running {
             println!(

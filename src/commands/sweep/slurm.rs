@@ -259,6 +259,15 @@ pub fn queued_jobs() -> Option<Vec<String>> {
     })
 }
 
+/// Whether `job` (`JOBID` or `JOBID_TASK`) is among squeue's ids (which
+/// list pending array tasks as `JOBID_[0-3]`).
+pub fn is_queued(queued: &[String], job: &str) -> bool {
+    let base = job.split('_').next().unwrap_or(job);
+    queued
+        .iter()
+        .any(|j| j == job || j == base || j.starts_with(&format!("{base}_[")))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -269,6 +278,9 @@ mod tests {
         assert_eq!(parse_job_id("12345;cluster\n").unwrap(), "12345");
         assert_eq!(parse_job_id("Submitted batch job 77\n").unwrap(), "77");
         assert!(parse_job_id("sbatch: error").is_err());
+        let queue = vec!["12_[2-3]".to_string(), "13_0".into(), "14".into()];
+        assert!(is_queued(&queue, "12_2") && is_queued(&queue, "13_0") && is_queued(&queue, "14"));
+        assert!(!is_queued(&queue, "13_1") && !is_queued(&queue, "15"));
         assert_eq!(q("a b"), "'a b'");
         assert_eq!(q("alpha=4.8_seed=1"), "alpha=4.8_seed=1");
     }

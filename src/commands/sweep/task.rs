@@ -23,6 +23,19 @@ fn host() -> Option<String> {
         .filter(|s| !s.is_empty())
 }
 
+/// Whether the task that wrote `s` is still running on this host.
+pub fn alive(s: &Status) -> bool {
+    match (s.pid, &s.host) {
+        (Some(pid), Some(h)) if Some(h) == host().as_ref() => {
+            std::fs::read(format!("/proc/{pid}/cmdline")).is_ok_and(|c| {
+                let c = String::from_utf8_lossy(&c);
+                c.contains("sweep") && c.contains("task")
+            })
+        }
+        _ => false,
+    }
+}
+
 /// The Slurm job of this process, `JOBID_TASK` for array tasks.
 fn slurm_job() -> Option<String> {
     let var = |k: &str| std::env::var(k).ok().filter(|v| !v.is_empty());
