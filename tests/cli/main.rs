@@ -1,12 +1,21 @@
 //! The `activenem` binary run as a user would: exit codes, messages that
 //! name the offending key, the run folder and what it contains.
 
+mod sweep;
+
 use activenem_schemas::recording::Recording;
 use std::path::Path;
 use std::process::{Command, Output};
 
+/// The binary under test: cargo's, or `ACTIVENEM_TEST_BIN` (a copy, when
+/// several checkouts share one target dir and may replace cargo's).
+fn bin() -> std::path::PathBuf {
+    std::env::var_os("ACTIVENEM_TEST_BIN")
+        .map_or_else(|| env!("CARGO_BIN_EXE_activenem").into(), Into::into)
+}
+
 fn activenem(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_activenem"))
+    Command::new(bin())
         .args(args)
         .current_dir(cwd)
         .output()
@@ -176,7 +185,7 @@ fn view_of_a_missing_recording_is_an_error() {
 #[test]
 fn help_documents_every_flag() {
     for sub in [
-        "run", "sim", "track", "analyze", "view", "check", "validate",
+        "run", "sim", "track", "analyze", "view", "check", "validate", "sweep",
     ] {
         let o = activenem(&[sub, "--help"], Path::new("."));
         assert!(o.status.success());
@@ -198,7 +207,7 @@ fn help_documents_every_flag() {
 #[test]
 fn closure_reads_json_lines_and_names_bad_ones() {
     use std::io::Write;
-    let mut child = Command::new(env!("CARGO_BIN_EXE_activenem"))
+    let mut child = Command::new(bin())
         .args(["closure", "--model", "bingham"])
         .stdin(std::process::Stdio::piped())
         .stdout(std::process::Stdio::piped())
