@@ -307,9 +307,8 @@ fn exponential_approach(
     let mut ts = Vec::with_capacity(n - h);
     let mut logs = Vec::with_capacity(n - h);
     let mut sign = 0.0;
-    for i in h..n {
-        let r = r_all[i];
-        if !(r > 0.0) {
+    for (i, &r) in r_all.iter().enumerate().take(n).skip(h) {
+        if r.is_nan() || r <= 0.0 {
             return None;
         }
         let ur = (series.x[i] * series.u_x[i] + series.y[i] * series.u_y[i]) / r;
