@@ -12,14 +12,15 @@ use std::path::PathBuf;
 /// The paper's fixed point: alpha = 5, zeta = 0.7, d_T = 0.01, radial
 /// m_o = +1 start at x_o = (-0.3, 0) with lam1 = 0.499
 /// (`data/scenarios/circle_fixed_point.toml`: k = 3, 24 x 4 elements,
-/// dt = 0.02, t_end = 1500).
+/// dt = 0.1, t_end = 1500; dt = 0.02 gives the same r_eq to 2e-9).
 ///
 /// Checks: the bulk orders to lam1 in [0.016, 0.026] (by t = 20 here; the
 /// paper says t = 2, MODEL.md explains why ~10 is expected), the object
 /// overshoots to r_o ~ 0.92 and settles at r_eq = 0.855 +- 0.005 with m_o = +1.
 ///
-/// Run time: about 18 minutes on the 2-core development machine
-/// (75,000 steps at ~14 ms).
+/// Run time: about 3 minutes on the 2-core development machine
+/// (15,000 steps; 18 minutes at dt = 0.02 before the supernodal
+/// factorization).
 #[test]
 #[ignore]
 fn the_fixed_point_of_the_paper() {
