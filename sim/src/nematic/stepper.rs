@@ -346,7 +346,10 @@ impl Stepper {
         )?;
         active_stress(&self.fields, p.alpha, p.beta, p.zeta, &mut self.sigma);
         self.timings.closure += lap(&mut t0);
-        self.stokes.set_position(self.state.x_o)?;
+        // The stepper's geometry at level n is the one Stokes needs (same
+        // x_o, same Gauss points): copy it rather than evaluate it again.
+        self.stokes
+            .set_position_with_geometry(self.state.x_o, &self.geom.records)?;
         self.timings.stokes_geometry += lap(&mut t0);
         self.stokes.assemble(&Forcing {
             beta: p.beta,

@@ -503,6 +503,29 @@ impl StokesSolver {
         Ok(())
     }
 
+    /// Move the object, taking the quadrature geometry from a caller that
+    /// already computed it for the same `x_o` with the same Gauss points
+    /// (the D stepper's [`crate::nematic::QuadGeometry`] records): the
+    /// result is bit for bit that of [`StokesSolver::set_position`], without
+    /// evaluating the exact map twice.
+    pub fn set_position_with_geometry(&mut self, x_o: Vec2, records: &[f64]) -> Result<()> {
+        if records.len() != self.geom.len() {
+            return Err(StokesError::Length {
+                name: "geometry records",
+                got: records.len(),
+                want: self.geom.len(),
+            });
+        }
+        self.mesh.check_fit(x_o)?;
+        self.x_o = x_o;
+        self.geom.copy_from_slice(records);
+        let (nx, ny) = (&mut self.node_x, &mut self.node_y);
+        self.mesh.node_positions_into(x_o, nx, ny);
+        self.update_wall_values();
+        self.factored_with = None;
+        Ok(())
+    }
+
     fn update_wall_values(&mut self) {
         let n_rad = self.mesh.n_rad();
         match &self.wall {
