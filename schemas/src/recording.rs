@@ -89,12 +89,13 @@ impl Topic {
 #[derive(Debug, thiserror::Error)]
 pub enum RecordingError {
     /// The file could not be opened, read or written.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         /// The file.
         path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
+        /// The I/O error (in the message, not chained as a source, so an
+        /// error report does not print it twice).
+        error: std::io::Error,
     },
     /// The MCAP layer failed.
     #[error("{path}: MCAP error: {message}")]
@@ -168,9 +169,9 @@ impl RecordingWriter {
     /// Creates `path` (replacing any file there) and writes the config, both
     /// as the `/run/config` message and as the `activenem` metadata record.
     pub fn create(path: &Path, config: &proto::RunConfig) -> Result<Self, RecordingError> {
-        let file = File::create(path).map_err(|source| RecordingError::Io {
+        let file = File::create(path).map_err(|error| RecordingError::Io {
             path: path.to_path_buf(),
-            source,
+            error,
         })?;
         let mcap_err = |e: mcap::McapError| RecordingError::Mcap {
             path: path.to_path_buf(),
@@ -329,9 +330,9 @@ impl Recording {
     /// Reads `path`. A truncated file is read up to its last complete chunk
     /// with a warning; a foreign or corrupt file is an error.
     pub fn open(path: &Path) -> Result<Self, RecordingError> {
-        let bytes = std::fs::read(path).map_err(|source| RecordingError::Io {
+        let bytes = std::fs::read(path).map_err(|error| RecordingError::Io {
             path: path.to_path_buf(),
-            source,
+            error,
         })?;
         Self::from_bytes(path, bytes)
     }
@@ -654,9 +655,9 @@ fn hex(bytes: &[u8]) -> String {
 
 /// SHA-256 of a file, hex: the `source_hash` the tables carry.
 pub fn file_sha256(path: &Path) -> Result<String, RecordingError> {
-    let bytes = std::fs::read(path).map_err(|source| RecordingError::Io {
+    let bytes = std::fs::read(path).map_err(|error| RecordingError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     })?;
     Ok(hex(&Sha256::digest(&bytes)))
 }
