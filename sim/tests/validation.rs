@@ -115,7 +115,8 @@ fn window_stats(f: &[(f64, f64)], t0: f64, t1: f64) -> (f64, f64) {
 /// free object, and decaying to a constant); m_o = +1 and no defects
 /// throughout; max lam1 0.098 at the end.
 ///
-/// Run time: about 15 minutes (75,000 steps, one thread, machine shared).
+/// Run time: about 14 minutes (75,000 steps; this and the r_o = 0.86 test
+/// together took 834 s on the 2-core machine, 2026-12-15).
 #[test]
 #[ignore]
 fn held_at_0_85_the_radial_state_is_steady() {
@@ -138,9 +139,10 @@ fn held_at_0_85_the_radial_state_is_steady() {
 /// 0.14-wide gap within one output interval); the new m_o = +1/2 state then
 /// settles slowly (-14.69 +- 0.035 over [1200, 1500)). Asserted: the force
 /// leaves the r_o = 0.85 branch (changes sign and falls below -5) where the
-/// 0.85 run stays positive.
+/// 0.85 run stays positive. The test's own run to t = 1000: +2.539 over
+/// [200, 400), first negative at t = 577, minimum -14.04.
 ///
-/// Run time: about 15 minutes.
+/// Run time: about 10 minutes (50,000 steps).
 #[test]
 #[ignore]
 fn held_at_0_86_the_radial_state_does_not_hold() {
