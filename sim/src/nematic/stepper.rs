@@ -155,6 +155,24 @@ pub struct StepTimings {
 }
 
 impl StepTimings {
+    /// Every part divided by the number of steps: seconds per step.
+    pub fn per_step(&self) -> StepTimings {
+        let f = 1.0 / self.steps.max(1) as f64;
+        StepTimings {
+            steps: 1,
+            closure: self.closure * f,
+            stokes_geometry: self.stokes_geometry * f,
+            stokes_assembly: self.stokes_assembly * f,
+            stokes_factor: self.stokes_factor * f,
+            stokes_solve: self.stokes_solve * f,
+            explicit: self.explicit * f,
+            d_geometry: self.d_geometry * f,
+            d_assembly: self.d_assembly * f,
+            d_factor: self.d_factor * f,
+            d_solve: self.d_solve * f,
+        }
+    }
+
     /// Sum of every part.
     pub fn total(&self) -> f64 {
         self.closure

@@ -48,23 +48,6 @@ impl StepBenchRow {
     }
 }
 
-fn scaled(t: StepTimings, n: u64) -> StepTimings {
-    let f = 1.0 / n.max(1) as f64;
-    StepTimings {
-        steps: n,
-        closure: t.closure * f,
-        stokes_geometry: t.stokes_geometry * f,
-        stokes_assembly: t.stokes_assembly * f,
-        stokes_factor: t.stokes_factor * f,
-        stokes_solve: t.stokes_solve * f,
-        explicit: t.explicit * f,
-        d_geometry: t.d_geometry * f,
-        d_assembly: t.d_assembly * f,
-        d_factor: t.d_factor * f,
-        d_solve: t.d_solve * f,
-    }
-}
-
 /// Times `steps` steps of `scenario` after `warmup` untimed ones.
 pub fn bench_step(scenario: &Scenario, warmup: u64, steps: u64) -> Result<StepBenchRow, SimError> {
     let mut sim = Simulation::new(scenario.clone())?;
@@ -87,7 +70,7 @@ pub fn bench_step(scenario: &Scenario, warmup: u64, steps: u64) -> Result<StepBe
         advance(&mut sim)?;
     }
     let wall = start.elapsed().as_secs_f64() / steps.max(1) as f64;
-    let parts = scaled(sim.stepper.timings(), steps);
+    let parts = sim.stepper.timings().per_step();
 
     // Output: the real writer into a temporary file.
     let path = std::env::temp_dir().join(format!(

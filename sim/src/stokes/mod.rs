@@ -493,14 +493,19 @@ impl StokesSolver {
     /// and the node positions (no allocation).
     pub fn set_position(&mut self, x_o: Vec2) -> Result<()> {
         self.mesh.check_fit(x_o)?;
-        self.x_o = x_o;
         self.mesh
             .quadrature_geometry_into(x_o, &self.qx, &self.qw, &mut self.geom, None);
+        self.moved_to(x_o);
+        Ok(())
+    }
+
+    /// What moving the object changes besides the quadrature geometry.
+    fn moved_to(&mut self, x_o: Vec2) {
+        self.x_o = x_o;
         let (nx, ny) = (&mut self.node_x, &mut self.node_y);
         self.mesh.node_positions_into(x_o, nx, ny);
         self.update_wall_values();
         self.factored_with = None;
-        Ok(())
     }
 
     /// Move the object, taking the quadrature geometry from a caller that
@@ -517,12 +522,8 @@ impl StokesSolver {
             });
         }
         self.mesh.check_fit(x_o)?;
-        self.x_o = x_o;
         self.geom.copy_from_slice(records);
-        let (nx, ny) = (&mut self.node_x, &mut self.node_y);
-        self.mesh.node_positions_into(x_o, nx, ny);
-        self.update_wall_values();
-        self.factored_with = None;
+        self.moved_to(x_o);
         Ok(())
     }
 
