@@ -5,13 +5,11 @@
 use crate::fem::{GEOM_STRIDE, Lagrange1d, Tabulation, gauss_legendre};
 use crate::geometry::Vec2;
 use crate::mesh::Mesh;
+use crate::stokes::PermutedLower;
 use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::sparse::linalg::cholesky::{
-    CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering,
-    factorize_symbolic_cholesky,
-};
-use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
-use faer::{Conj, MatMut, Par, Side};
+use faer::linalg::matmul::matmul;
+use faer::sparse::linalg::cholesky::{LltRef, SymbolicCholesky};
+use faer::{Accum, Conj, MatMut, MatRef, Par, Side};
 use rayon::prelude::*;
 
 /// Geometry at every quadrature point for one object position: the records
@@ -81,8 +79,12 @@ pub struct DOperator {
     pos: Vec<u32>,
     mass: Vec<f64>,
     stiff: Vec<f64>,
-    combined: Vec<f64>,
+    /// Fill-reducing order and the permuted lower triangle of `c M + d K`.
+    perm: PermutedLower,
+    work2: Vec<f64>,
     elem: Vec<f64>,
+    kscratch: Vec<f64>,
+    per_group: usize,
     symbolic: SymbolicCholesky<usize>,
     l_values: Vec<f64>,
     factor_buf: MemBuffer,
@@ -156,23 +158,18 @@ impl DOperator {
                 }
             }
         }
-        let sym = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
-        let symbolic = factorize_symbolic_cholesky(
-            sym,
-            Side::Upper,
-            SymmetricOrdering::Amd,
-            CholeskySymbolicParams {
-                supernodal_flop_ratio_threshold: crate::stokes::supernodal_threshold(),
-                ..Default::default()
-            },
-        )
-        .map_err(|e| OperatorError(format!("symbolic Cholesky: {e:?}")))?;
+        let perm = PermutedLower::new(n, &col_ptr, &row_idx, false)
+            .map_err(|e| OperatorError(format!("AMD order: {e}")))?;
+        let symbolic = perm
+            .analyse()
+            .map_err(|e| OperatorError(format!("symbolic Cholesky: {e}")))?;
         let l_values = vec![0.0; symbolic.len_val()];
         let factor_buf = MemBuffer::new(
             symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
         );
         let solve_buf = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(2, Par::Seq));
         let nnz = row_idx.len();
+        let per_group = n_el.div_ceil(D_GROUPS);
         Ok(Self {
             tab,
             elements,
@@ -182,8 +179,11 @@ impl DOperator {
             pos,
             mass: vec![0.0; nnz],
             stiff: vec![0.0; nnz],
-            combined: vec![0.0; nnz],
+            work2: vec![0.0; 2 * n],
+            perm,
             elem: vec![0.0; n_el * 2 * nb * nb],
+            kscratch: vec![0.0; D_GROUPS * d_scratch_len(nb, nq * nq)],
+            per_group,
             symbolic,
             l_values,
             factor_buf,
@@ -204,41 +204,66 @@ impl DOperator {
 
     /// Assembles `M` and `K` for the given geometry (parallel element
     /// kernels, sequential scatter: deterministic).
+    ///
+    /// Per element both are GEMMs over the quadrature points:
+    /// `M = V (w V)^T` and `K = [G_x | G_y] (w [G_x | G_y])^T` with `V`, `G`
+    /// the basis values and physical gradients (`nb x nq2`); each local
+    /// matrix is then copied from its lower triangle, so it is exactly
+    /// symmetric.
     pub fn assemble(&mut self, geom: &QuadGeometry) {
         let nb = self.tab.nb();
         let nq2 = geom.nq * geom.nq;
         let tab = &self.tab;
+        let pg = self.per_group;
+        let sl = d_scratch_len(nb, nq2);
         self.elem
-            .par_chunks_mut(2 * nb * nb)
+            .par_chunks_mut(2 * nb * nb * pg)
+            .zip(self.kscratch.par_chunks_mut(sl))
             .enumerate()
-            .for_each(|(e, buf)| {
-                let (m, kk) = buf.split_at_mut(nb * nb);
-                m.fill(0.0);
-                kk.fill(0.0);
-                let g = &geom.records[e * nq2 * GEOM_STRIDE..(e + 1) * nq2 * GEOM_STRIDE];
-                let mut gx = [0.0; 64];
-                let mut gy = [0.0; 64];
-                for q in 0..nq2 {
-                    let gq = &g[q * GEOM_STRIDE..(q + 1) * GEOM_STRIDE];
-                    let w = gq[6];
-                    let v = &tab.val[q * nb..(q + 1) * nb];
-                    for l in 0..nb {
-                        let (dxi, deta) = (tab.dxi[q * nb + l], tab.deta[q * nb + l]);
-                        gx[l] = gq[2] * dxi + gq[4] * deta;
-                        gy[l] = gq[3] * dxi + gq[5] * deta;
-                    }
-                    for a in 0..nb {
-                        let (wa, wx, wy) = (w * v[a], w * gx[a], w * gy[a]);
-                        for b in a..nb {
-                            m[a * nb + b] += wa * v[b];
-                            kk[a * nb + b] += wx * gx[b] + wy * gy[b];
+            .for_each(|(gi, (bufs, scratch))| {
+                let (vw, rest) = scratch.split_at_mut(nb * nq2);
+                let (gm, gw) = rest.split_at_mut(2 * nb * nq2);
+                for (el, buf) in bufs.chunks_mut(2 * nb * nb).enumerate() {
+                    let e = gi * pg + el;
+                    let g = &geom.records[e * nq2 * GEOM_STRIDE..(e + 1) * nq2 * GEOM_STRIDE];
+                    for q in 0..nq2 {
+                        let gq = &g[q * GEOM_STRIDE..(q + 1) * GEOM_STRIDE];
+                        let w = gq[6];
+                        let (cx, cy) = (q * nb, (nq2 + q) * nb);
+                        for l in 0..nb {
+                            let (dxi, deta) = (tab.dxi[q * nb + l], tab.deta[q * nb + l]);
+                            let x = gq[2] * dxi + gq[4] * deta;
+                            let y = gq[3] * dxi + gq[5] * deta;
+                            gm[cx + l] = x;
+                            gm[cy + l] = y;
+                            gw[cx + l] = w * x;
+                            gw[cy + l] = w * y;
+                            vw[cx + l] = w * tab.val[q * nb + l];
                         }
                     }
-                }
-                for a in 0..nb {
-                    for b in 0..a {
-                        m[a * nb + b] = m[b * nb + a];
-                        kk[a * nb + b] = kk[b * nb + a];
+                    let (m, kk) = buf.split_at_mut(nb * nb);
+                    let v = MatRef::from_column_major_slice(&tab.val[..nb * nq2], nb, nq2);
+                    matmul(
+                        MatMut::from_column_major_slice_mut(m, nb, nb),
+                        Accum::Replace,
+                        v,
+                        MatRef::from_column_major_slice(&*vw, nb, nq2).transpose(),
+                        1.0,
+                        Par::Seq,
+                    );
+                    matmul(
+                        MatMut::from_column_major_slice_mut(kk, nb, nb),
+                        Accum::Replace,
+                        MatRef::from_column_major_slice(&*gm, nb, 2 * nq2),
+                        MatRef::from_column_major_slice(&*gw, nb, 2 * nq2).transpose(),
+                        1.0,
+                        Par::Seq,
+                    );
+                    for a in 0..nb {
+                        for b in 0..a {
+                            m[b * nb + a] = m[a * nb + b];
+                            kk[b * nb + a] = kk[a * nb + b];
+                        }
                     }
                 }
             });
@@ -259,25 +284,14 @@ impl DOperator {
 
     /// Factorizes `c M + d K` (both assembled by [`DOperator::assemble`]).
     pub fn factor(&mut self, c: f64, d: f64) -> Result<(), OperatorError> {
-        for ((o, &m), &k) in self.combined.iter_mut().zip(&self.mass).zip(&self.stiff) {
-            *o = c * m + d * k;
-        }
-        let a = SparseColMatRef::new(
-            SymbolicSparseColMatRef::new_checked(
-                self.n,
-                self.n,
-                &self.col_ptr,
-                None,
-                &self.row_idx,
-            ),
-            &self.combined,
-        );
+        self.perm.gather(c, &self.mass, d, Some(&self.stiff));
+        let a = self.perm.matrix();
         let stack = MemStack::new(&mut self.factor_buf);
         self.symbolic
             .factorize_numeric_llt(
                 &mut self.l_values,
                 a,
-                Side::Upper,
+                Side::Lower,
                 Default::default(),
                 Par::Seq,
                 stack,
@@ -302,6 +316,30 @@ impl DOperator {
         }
     }
 
+    /// `y += M x` for the two components `x = [x0 | x1]`, `y = [y0 | y1]`
+    /// (each of length n) in one pass over the matrix.
+    pub fn mass_mul_add_two(&self, x: &[f64], y: &mut [f64]) {
+        let n = self.n;
+        let (x0, x1) = x.split_at(n);
+        let (y0, y1) = y.split_at_mut(n);
+        for j in 0..n {
+            let (xj0, xj1) = (x0[j], x1[j]);
+            let (mut a0, mut a1) = (0.0, 0.0);
+            for p in self.col_ptr[j]..self.col_ptr[j + 1] {
+                let i = self.row_idx[p];
+                let m = self.mass[p];
+                if i != j {
+                    y0[i] += m * xj0;
+                    y1[i] += m * xj1;
+                }
+                a0 += m * x0[i];
+                a1 += m * x1[i];
+            }
+            y0[j] += a0;
+            y1[j] += a1;
+        }
+    }
+
     /// `y += alpha K x`.
     pub fn stiffness_mul_add(&self, alpha: f64, x: &[f64], y: &mut [f64]) {
         for j in 0..self.n {
@@ -323,10 +361,12 @@ impl DOperator {
             return Err(OperatorError("solve before factor".into()));
         }
         let llt = LltRef::<usize, f64>::new(&self.symbolic, &self.l_values);
-        let stack = MemStack::new(&mut self.solve_buf);
-        let n = self.n;
-        let mat = MatMut::from_column_major_slice_mut(rhs, n, 2);
-        llt.solve_in_place_with_conj(Conj::No, mat, Par::Seq, stack);
+        let buf = &mut self.solve_buf;
+        self.perm.solve_two_with(rhs, &mut self.work2, |w| {
+            let n = w.len() / 2;
+            let mat = MatMut::from_column_major_slice_mut(w, n, 2);
+            llt.solve_in_place_with_conj(Conj::No, mat, Par::Seq, MemStack::new(buf));
+        });
         if rhs.iter().any(|v| !v.is_finite()) {
             return Err(OperatorError(
                 "the D solve produced a non-finite value".into(),
@@ -375,4 +415,13 @@ impl DOperator {
             }
         }
     }
+}
+
+/// Elements are assembled in this many contiguous groups, each with its own
+/// scratch (the result does not depend on the grouping).
+const D_GROUPS: usize = 8;
+
+/// Scratch per group: `w V`, `G`, `w G`.
+fn d_scratch_len(nb: usize, nq2: usize) -> usize {
+    5 * nb * nq2
 }

@@ -212,6 +212,8 @@ pub struct Stepper {
     f: Vec<f64>,
     b_now: Vec<f64>,
     rhs: Vec<f64>,
+    /// `M`'s argument of the BDF right-hand side, both components.
+    comb: Vec<f64>,
     scratch: Vec<f64>,
     /// The state at level n.
     pub state: State,
@@ -273,6 +275,7 @@ impl Stepper {
             f: vec![0.0; 2 * nqt],
             b_now: vec![0.0; 2 * n],
             rhs: vec![0.0; 2 * n],
+            comb: vec![0.0; 2 * n],
             scratch: vec![0.0; n_el * 2 * nb],
             state: State {
                 t: 0.0,
@@ -402,7 +405,6 @@ impl Stepper {
     /// the new level (ramps).
     pub fn advance(&mut self, p: &StepParams, d_t_next: f64) -> Result<(), StepError> {
         let flow = self.solve_flow(p)?;
-        let n = self.op.n();
         let nqt = self.fields.b.len();
         // explicit right-hand side at level n
         let mut t0 = Instant::now();
@@ -462,24 +464,32 @@ impl Stepper {
         self.timings.d_geometry += lap(&mut t0);
         self.op.assemble(&self.geom_next);
         self.timings.d_assembly += lap(&mut t0);
-        self.rhs.fill(0.0);
+        // rhs = M^(n+1) (2 D^n - D^(n-1) / 2) / dt + 2 b^n - b^(n-1)
+        // (BDF1 start: M^(n+1) D^n / dt + b^n), both components in one pass.
         let c0 = if st.has_prev { 1.5 } else { 1.0 };
-        for c in 0..2 {
-            let (dn, dp) = (&st.d[c * n..(c + 1) * n], &st.d_prev[c * n..(c + 1) * n]);
-            let r = &mut self.rhs[c * n..(c + 1) * n];
-            if st.has_prev {
-                self.op.mass_mul_add(2.0 / dt, dn, r);
-                self.op.mass_mul_add(-0.5 / dt, dp, r);
-                for i in 0..n {
-                    r[i] += 2.0 * self.b_now[c * n + i] - st.b_prev[c * n + i];
-                }
-            } else {
-                self.op.mass_mul_add(1.0 / dt, dn, r);
-                for i in 0..n {
-                    r[i] += self.b_now[c * n + i];
-                }
+        if st.has_prev {
+            for (((c, &dn), &dp), (r, (&bn, &bp))) in self
+                .comb
+                .iter_mut()
+                .zip(&st.d)
+                .zip(&st.d_prev)
+                .zip(self.rhs.iter_mut().zip(self.b_now.iter().zip(&st.b_prev)))
+            {
+                *c = (2.0 * dn - 0.5 * dp) / dt;
+                *r = 2.0 * bn - bp;
+            }
+        } else {
+            for ((c, &dn), (r, &bn)) in self
+                .comb
+                .iter_mut()
+                .zip(&st.d)
+                .zip(self.rhs.iter_mut().zip(&self.b_now))
+            {
+                *c = dn / dt;
+                *r = bn;
             }
         }
+        self.op.mass_mul_add_two(&self.comb, &mut self.rhs);
         let t_rhs = lap(&mut t0);
         self.op.factor(c0 / dt, d_t_next)?;
         self.timings.d_factor += lap(&mut t0);

@@ -11,7 +11,7 @@ use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky,
 };
 use faer::sparse::linalg::lu::{LuRef, NumericLu, SymbolicLu, factorize_symbolic_lu};
-use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMat, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 
 /// Which sparse direct method factors the system.
@@ -32,8 +32,9 @@ pub(crate) struct LuState {
 }
 
 pub(crate) struct LdltState {
+    perm: PermutedLower,
     symbolic: SymbolicCholesky<usize>,
-    values: Vec<f64>,
+    pub(crate) values: Vec<f64>,
     signs: Vec<i8>,
     factor_buf: MemBuffer,
     solve_buf: MemBuffer,
@@ -58,6 +59,195 @@ pub(crate) fn sym<'a>(
     row_idx: &'a [usize],
 ) -> SymbolicSparseColMatRef<'a, usize> {
     SymbolicSparseColMatRef::new_checked(n, n, col_ptr, None, row_idx)
+}
+
+/// A symmetric matrix's lower triangle in a fill-reducing order, stored
+/// once so the numeric factorizations take it as is.
+///
+/// faer permutes its input matrix on every numeric factorization (it does
+/// not keep the permuted pattern); `perf` showed that at 8% of a time step.
+/// Here the AMD order is computed once, the permuted lower pattern is built
+/// once with a map from each of its entries to the caller's storage, and
+/// each refactorization gathers the values (`n_lower` loads) and factors
+/// with the identity order.
+pub(crate) struct PermutedLower {
+    n: usize,
+    /// The permuted lower pattern (its invariants checked once).
+    pattern: SymbolicSparseColMat<usize>,
+    /// Caller's storage position of each permuted entry.
+    map: Vec<usize>,
+    /// `fwd[i']` = original index of permuted index `i'`.
+    fwd: Vec<usize>,
+    /// `inv[i]` = permuted index of original index `i`.
+    inv: Vec<usize>,
+    /// Gathered values.
+    pub(crate) values: Vec<f64>,
+    /// Permuted right-hand side for the solves.
+    work: Vec<f64>,
+}
+
+impl PermutedLower {
+    /// From a CSC pattern holding both triangles (`full`) or one of them, in
+    /// the order AMD finds for it.
+    pub(crate) fn new(
+        n: usize,
+        col_ptr: &[usize],
+        row_idx: &[usize],
+        full: bool,
+    ) -> Result<Self, String> {
+        let side = if full { Side::Lower } else { Side::Upper };
+        let amd = factorize_symbolic_cholesky(
+            sym(n, col_ptr, row_idx),
+            side,
+            SymmetricOrdering::Amd,
+            CholeskySymbolicParams {
+                supernodal_flop_ratio_threshold: supernodal_threshold(),
+                ..Default::default()
+            },
+        )
+        .map_err(|e| format!("{e:?}"))?;
+        let (fwd, inv): (Vec<usize>, Vec<usize>) = match amd.perm() {
+            Some(p) => {
+                let (f, i) = p.arrays();
+                (f.to_vec(), i.to_vec())
+            }
+            None => ((0..n).collect(), (0..n).collect()),
+        };
+        let mut cols: Vec<Vec<(usize, usize)>> = vec![Vec::new(); n];
+        for j in 0..n {
+            for p in col_ptr[j]..col_ptr[j + 1] {
+                let (a, b) = (inv[row_idx[p]], inv[j]);
+                if full && a < b {
+                    continue;
+                }
+                let (r, c) = (a.max(b), a.min(b));
+                cols[c].push((r, p));
+            }
+        }
+        let mut pc = Vec::with_capacity(n + 1);
+        let mut pr = Vec::new();
+        let mut map = Vec::new();
+        pc.push(0);
+        for c in &mut cols {
+            c.sort_unstable();
+            for w in c.windows(2) {
+                if w[0].0 == w[1].0 {
+                    return Err(format!("duplicate entry in row {}", w[0].0));
+                }
+            }
+            pr.extend(c.iter().map(|e| e.0));
+            map.extend(c.iter().map(|e| e.1));
+            pc.push(pr.len());
+        }
+        let values = vec![0.0; pr.len()];
+        Ok(Self {
+            n,
+            pattern: SymbolicSparseColMat::new_checked(n, n, pc, None, pr),
+            map,
+            fwd,
+            inv,
+            values,
+            work: vec![0.0; n],
+        })
+    }
+
+    /// The permuted lower pattern.
+    pub(crate) fn symbolic(&self) -> SymbolicSparseColMatRef<'_, usize> {
+        self.pattern.as_ref()
+    }
+
+    /// Symbolic Cholesky of the permuted pattern (identity order, so the
+    /// numeric factorization permutes nothing). faer's symbolic phase reads
+    /// an identity-ordered input as the upper triangle, so it is given the
+    /// transpose of the stored lower one.
+    pub(crate) fn analyse(&self) -> Result<SymbolicCholesky<usize>, String> {
+        let lower = self.symbolic();
+        let mut cols: Vec<Vec<usize>> = vec![Vec::new(); self.n];
+        for c in 0..self.n {
+            for r in lower.row_idx_of_col(c) {
+                cols[r].push(c);
+            }
+        }
+        let mut pc = Vec::with_capacity(self.n + 1);
+        let mut pr = Vec::new();
+        pc.push(0);
+        for c in &mut cols {
+            c.sort_unstable();
+            pr.extend_from_slice(c);
+            pc.push(pr.len());
+        }
+        let upper = SymbolicSparseColMat::new_checked(self.n, self.n, pc, None, pr);
+        factorize_symbolic_cholesky(
+            upper.as_ref(),
+            Side::Upper,
+            SymmetricOrdering::Identity,
+            CholeskySymbolicParams {
+                supernodal_flop_ratio_threshold: supernodal_threshold(),
+                ..Default::default()
+            },
+        )
+        .map_err(|e| format!("{e:?}"))
+    }
+
+    /// Gathers `a = c x + d y` (caller's storage) into the permuted lower
+    /// values; `y` may be absent (`d` ignored).
+    pub(crate) fn gather(&mut self, c: f64, x: &[f64], d: f64, y: Option<&[f64]>) {
+        match y {
+            None => {
+                for (v, &p) in self.values.iter_mut().zip(&self.map) {
+                    *v = c * x[p];
+                }
+            }
+            Some(y) => {
+                for (v, &p) in self.values.iter_mut().zip(&self.map) {
+                    *v = c * x[p] + d * y[p];
+                }
+            }
+        }
+    }
+
+    /// The matrix for the numeric factorization.
+    pub(crate) fn matrix(&self) -> SparseColMatRef<'_, usize, f64> {
+        SparseColMatRef::new(self.symbolic(), &self.values)
+    }
+
+    /// Permute the signs of the original unknowns.
+    pub(crate) fn permute_signs(&self, signs: &[i8]) -> Vec<i8> {
+        self.fwd.iter().map(|&i| signs[i]).collect()
+    }
+
+    /// Solve in place for `x` in the original order with `solve` acting on
+    /// the permuted vector.
+    pub(crate) fn solve_with(&mut self, x: &mut [f64], solve: impl FnOnce(&mut [f64])) {
+        for (w, &i) in self.work.iter_mut().zip(&self.fwd) {
+            *w = x[i];
+        }
+        solve(&mut self.work);
+        for (xi, &ip) in x.iter_mut().zip(&self.inv) {
+            *xi = self.work[ip];
+        }
+    }
+
+    /// Two columns `[x0 | x1]` at once.
+    pub(crate) fn solve_two_with(
+        &mut self,
+        x: &mut [f64],
+        work2: &mut [f64],
+        solve: impl FnOnce(&mut [f64]),
+    ) {
+        let n = self.n;
+        for c in 0..2 {
+            for (w, &i) in work2[c * n..(c + 1) * n].iter_mut().zip(&self.fwd) {
+                *w = x[c * n + i];
+            }
+        }
+        solve(work2);
+        for c in 0..2 {
+            for (xi, &ip) in x[c * n..(c + 1) * n].iter_mut().zip(&self.inv) {
+                *xi = work2[c * n + ip];
+            }
+        }
+    }
 }
 
 impl LuState {
@@ -114,22 +304,16 @@ impl LdltState {
         row_idx: &[usize],
         signs: Vec<i8>,
     ) -> Result<Self, String> {
-        let symbolic = factorize_symbolic_cholesky(
-            sym(n, col_ptr, row_idx),
-            Side::Lower,
-            SymmetricOrdering::Amd,
-            CholeskySymbolicParams {
-                supernodal_flop_ratio_threshold: supernodal_threshold(),
-                ..Default::default()
-            },
-        )
-        .map_err(|e| format!("{e:?}"))?;
+        let perm = PermutedLower::new(n, col_ptr, row_idx, true)?;
+        let symbolic = perm.analyse()?;
         let factor_buf = MemBuffer::new(
             symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default()),
         );
         let solve_buf = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq));
         let values = vec![0.0; symbolic.len_val()];
+        let signs = perm.permute_signs(&signs);
         Ok(LdltState {
+            perm,
             symbolic,
             values,
             signs,
@@ -138,19 +322,13 @@ impl LdltState {
         })
     }
 
-    pub(crate) fn factor(
-        &mut self,
-        n: usize,
-        col_ptr: &[usize],
-        row_idx: &[usize],
-        values: &[f64],
-        scale: f64,
-    ) -> Result<(), String> {
-        let mat = SparseColMatRef::new(sym(n, col_ptr, row_idx), values);
+    /// Numeric LDL^T of the matrix whose full-pattern values are `values`.
+    pub(crate) fn factor(&mut self, values: &[f64], scale: f64) -> Result<(), String> {
+        self.perm.gather(1.0, values, 0.0, None);
         self.symbolic
             .factorize_numeric_ldlt(
                 &mut self.values,
-                mat,
+                self.perm.matrix(),
                 Side::Lower,
                 LdltRegularization {
                     dynamic_regularization_signs: Some(&self.signs),
@@ -166,12 +344,15 @@ impl LdltState {
     }
 
     pub(crate) fn solve(&mut self, x: &mut [f64]) {
-        let n = x.len();
-        LdltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
-            Conj::No,
-            MatMut::from_column_major_slice_mut(x, n, 1),
-            Par::Seq,
-            MemStack::new(&mut self.solve_buf),
-        );
+        let (sym, vals, buf) = (&self.symbolic, &self.values, &mut self.solve_buf);
+        self.perm.solve_with(x, |w| {
+            let n = w.len();
+            LdltRef::new(sym, vals).solve_in_place_with_conj(
+                Conj::No,
+                MatMut::from_column_major_slice_mut(w, n, 1),
+                Par::Seq,
+                MemStack::new(buf),
+            );
+        });
     }
 }

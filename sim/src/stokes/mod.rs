@@ -28,6 +28,7 @@ mod linsolve;
 mod resistance;
 
 pub use bench::{BenchRow, bench_stokes, bench_stokes_default};
+pub(crate) use linsolve::PermutedLower;
 use linsolve::{LdltState, LuState};
 pub use linsolve::{LinearSolver, supernodal_threshold};
 pub use resistance::{Resistance, resistance_matrix};
@@ -184,6 +185,8 @@ pub struct StokesSolver {
     ring0: Vec<f64>, // per angular element reduced matrix + rhs
     rigid_rows: [Vec<usize>; 3],
     rigid_diag: [usize; 3],
+    /// Position in `values` of each velocity and rigid diagonal entry.
+    diag_pos: Vec<usize>,
     lu: Option<LuState>,
     ldlt: Option<LdltState>,
     method: LinearSolver,
@@ -373,6 +376,7 @@ impl StokesSolver {
                 }
             }
         }
+        let diag_pos: Vec<usize> = (0..p_offset.min(n_unknowns)).map(|c| find(c, c)).collect();
         let mut rigid_rows: [Vec<usize>; 3] = Default::default();
         let mut rigid_diag = [0; 3];
         for (col, w) in col_ptr.windows(2).enumerate() {
@@ -425,6 +429,7 @@ impl StokesSolver {
             ring0: vec![0.0; n_theta * (nred0 * nred0 + nred0)],
             rigid_rows,
             rigid_diag,
+            diag_pos,
             lu: None,
             ldlt: None,
             method: LinearSolver::Ldlt,
@@ -557,8 +562,11 @@ impl StokesSolver {
         Ok(())
     }
 
-    /// Steps of iterative refinement after each solve (default 1; each costs
-    /// one sparse matrix-vector product and one pair of triangular solves).
+    /// Most steps of iterative refinement after each solve (default 1; each
+    /// costs one sparse matrix-vector product and one pair of triangular
+    /// solves). A step is taken only while the relative residual is above
+    /// 1e-12; the residual itself is always computed (it decides the LU
+    /// fallback).
     pub fn set_refinement_steps(&mut self, n: usize) {
         self.refine_steps = n;
     }
@@ -679,15 +687,22 @@ impl StokesSolver {
             };
             let t = &self.targets[e * nfull..e * nfull + nr];
             let pos = &self.pos[e * nfull * nfull..e * nfull * nfull + nr * nr];
+            // `pos` is NO_POS exactly where the column is not an unknown.
+            let walls = t.iter().any(|x| matches!(x, Target::Wall(_)));
             for a in 0..nr {
                 if let Target::Unknown(ga) = t[a] {
+                    let krow = &kmat[a * nr..(a + 1) * nr];
+                    for (&p, &kab) in pos[a * nr..(a + 1) * nr].iter().zip(krow) {
+                        if p != NO_POS {
+                            self.values[p as usize] += kab;
+                        }
+                    }
                     let mut r = f[a];
-                    for b in 0..nr {
-                        let kab = kmat[a * nr + b];
-                        match t[b] {
-                            Target::Unknown(_) => self.values[pos[a * nr + b] as usize] += kab,
-                            Target::Wall(w) => r -= kab * self.wall_values[w as usize],
-                            Target::Fixed => {}
+                    if walls {
+                        for (tb, &kab) in t.iter().zip(krow) {
+                            if let Target::Wall(w) = *tb {
+                                r -= kab * self.wall_values[w as usize];
+                            }
                         }
                     }
                     self.rhs[ga as usize] += r;
@@ -756,23 +771,13 @@ impl StokesSolver {
                             .map_err(StokesError::Factor)?,
                     );
                 }
-                let mut scale: f64 = 0.0;
-                for c in 0..self.p_offset.min(n) {
-                    for p in self.col_ptr[c]..self.col_ptr[c + 1] {
-                        if self.row_idx[p] == c {
-                            scale = scale.max(self.values[p].abs());
-                        }
-                    }
-                }
+                let scale = self
+                    .diag_pos
+                    .iter()
+                    .fold(0.0f64, |m, &p| m.max(self.values[p].abs()));
                 let st = self.ldlt.as_mut().expect("LDLT state");
-                st.factor(
-                    n,
-                    &self.col_ptr,
-                    &self.row_idx,
-                    &self.values,
-                    scale.max(1e-300),
-                )
-                .map_err(StokesError::Factor)?;
+                st.factor(&self.values, scale.max(1e-300))
+                    .map_err(StokesError::Factor)?;
             }
         }
         self.factored_with = Some(m);
@@ -815,15 +820,22 @@ impl StokesSolver {
         let steps = self.refine_steps;
         let mut res = f64::INFINITY;
         for it in 0..=steps {
-            d.copy_from_slice(b);
+            // The matrix is exactly symmetric (see `element_kernel` and
+            // `reduce_ring0`), so `A x` is computed as `A^T x`: one dot
+            // product per stored column, no scattered writes.
             for c in 0..n {
-                let xc = x[c];
-                for p in self.col_ptr[c]..self.col_ptr[c + 1] {
-                    d[self.row_idx[p]] -= self.values[p] * xc;
+                let (p0, p1) = (self.col_ptr[c], self.col_ptr[c + 1]);
+                let mut acc = 0.0;
+                for (&r, &v) in self.row_idx[p0..p1].iter().zip(&self.values[p0..p1]) {
+                    acc += v * x[r];
                 }
+                d[c] = b[c] - acc;
             }
             res = d.iter().map(|v| v * v).sum::<f64>().sqrt() / bn;
-            if it == steps || res < 1e-15 {
+            // The LDL^T solve alone leaves 5e-15..2e-14 (k = 2..4, the
+            // residual probe of session 3), and a refinement step does not
+            // lower that: refine only when a regularized pivot left more.
+            if it == steps || res < REFINE_ABOVE {
                 break;
             }
             apply(d);
@@ -1178,6 +1190,17 @@ fn sym(g: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
 
 /// Element kernel: full local matrix (row-major, `nfull x nfull`) and rhs
 /// into `buf`. Local DOFs: velocity `2 l + c`, then pressure `2 nbv + m`.
+///
+/// With `g = (g_x, g_y)` the physical gradients of the velocity basis at a
+/// point and `D` the (weighted) viscosity in engineering-strain form, the
+/// strain rows are `B(l, x) = (g_x, 0, g_y)` and `B(l, y) = (0, g_y, g_x)`,
+/// so every velocity block is a sum of `g_a(l) C_ab g_b(m)` terms: one GEMM
+/// `L R^T` with `L = [G_x | G_y]` (`nbv x 2 nq2`) and `R` the three blocks
+/// `xx`, `yx`, `yy` stacked (`3 nbv x 2 nq2`), half the flops of
+/// `B^T (D B)` with the zeros of `B` stored. `K_xy = K_yx^T`, and `K_xx`,
+/// `K_yy` are copied from their lower triangles, so the local matrix is
+/// exactly symmetric. The pressure coupling `-int psi_m g_c(l)` is the GEMM
+/// `P G_c^T`.
 #[allow(clippy::too_many_arguments)]
 fn element_kernel(
     k: usize,
@@ -1197,27 +1220,18 @@ fn element_kernel(
     let nfull = nv + nbp;
     let nq2 = tv.nq * tv.nq;
     let (kmat, f) = buf.split_at_mut(nfull * nfull);
-    kmat.fill(0.0);
     f.fill(0.0);
-    // Velocity block as one GEMM: K_vv = Bt DB^T with Bt, DB of size
-    // nv x 3 nq2 (column-major), column (q, a) = strain row a of B_q and of
-    // D_q B_q.
-    let ncol = 3 * nq2;
-    let (bt, rest) = scratch.split_at_mut(nv * ncol);
-    let (dbt, rest) = rest.split_at_mut(nv * ncol);
-    let kvv = &mut rest[..nv * nv];
-    let mut gx = [0.0; MAX_NB];
-    let mut gy = [0.0; MAX_NB];
+    let ncol = 2 * nq2;
+    let (lm, rest) = scratch.split_at_mut(nbv * ncol);
+    let (rm, rest) = rest.split_at_mut(3 * nbv * ncol);
+    let (pm, rest) = rest.split_at_mut(nbp * nq2);
+    let (kv, rest) = rest.split_at_mut(nbv * 3 * nbv);
+    let bp = &mut rest[..nbp * nv];
+    let r3 = 3 * nbv;
     for q in 0..nq2 {
         let g = &geom[q * GEOM_STRIDE..(q + 1) * GEOM_STRIDE];
         let w = g[6];
-        for l in 0..nbv {
-            let dxi = tv.dxi[q * nbv + l];
-            let deta = tv.deta[q * nbv + l];
-            gx[l] = g[2] * dxi + g[4] * deta;
-            gy[l] = g[3] * dxi + g[5] * deta;
-        }
-        // D = diag(2, 2, 1) + beta C in engineering-strain form.
+        // D = w (diag(2, 2, 1) + beta C) in engineering-strain form.
         let mut d = [[2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 1.0]];
         if let Some(s) = s {
             let s = &s[q * 5..q * 5 + 5];
@@ -1233,39 +1247,35 @@ fn element_kernel(
                 d[a][b] *= w;
             }
         }
-        let c0 = 3 * q * nv;
-        for m in 0..nbv {
-            let (x, y) = (gx[m], gy[m]);
-            // strain rows of (m, x) = (x, 0, y), of (m, y) = (0, y, x)
-            bt[c0 + 2 * m] = x;
-            bt[c0 + nv + 2 * m] = 0.0;
-            bt[c0 + 2 * nv + 2 * m] = y;
-            bt[c0 + 2 * m + 1] = 0.0;
-            bt[c0 + nv + 2 * m + 1] = y;
-            bt[c0 + 2 * nv + 2 * m + 1] = x;
-            for a in 0..3 {
-                dbt[c0 + a * nv + 2 * m] = d[a][0] * x + d[a][2] * y;
-                dbt[c0 + a * nv + 2 * m + 1] = d[a][1] * y + d[a][2] * x;
-            }
+        let (cx, cy) = (q * nbv, (nq2 + q) * nbv);
+        let (rx, ry) = (q * r3, (nq2 + q) * r3);
+        for l in 0..nbv {
+            let dxi = tv.dxi[q * nbv + l];
+            let deta = tv.deta[q * nbv + l];
+            let x = g[2] * dxi + g[4] * deta;
+            let y = g[3] * dxi + g[5] * deta;
+            lm[cx + l] = x;
+            lm[cy + l] = y;
+            // xx: g_x (D00 x + D02 y) + g_y (D20 x + D22 y)
+            rm[rx + l] = d[0][0] * x + d[0][2] * y;
+            rm[ry + l] = d[2][0] * x + d[2][2] * y;
+            // yx (row y, column x): g_x (D20 x + D22 y) + g_y (D10 x + D12 y)
+            rm[rx + nbv + l] = d[2][0] * x + d[2][2] * y;
+            rm[ry + nbv + l] = d[1][0] * x + d[1][2] * y;
+            // yy: g_x (D21 y + D22 x) + g_y (D11 y + D12 x)
+            rm[rx + 2 * nbv + l] = d[2][1] * y + d[2][2] * x;
+            rm[ry + 2 * nbv + l] = d[1][1] * y + d[1][2] * x;
         }
-        // Pressure coupling: -int psi_m div v.
         for m in 0..nbp {
-            let psi = w * tp.val[q * nbp + m];
-            let prow = (nv + m) * nfull;
-            for l in 0..nbv {
-                let bx = -psi * gx[l];
-                let by = -psi * gy[l];
-                kmat[prow + 2 * l] += bx;
-                kmat[prow + 2 * l + 1] += by;
-                kmat[(2 * l) * nfull + nv + m] += bx;
-                kmat[(2 * l + 1) * nfull + nv + m] += by;
-            }
+            pm[q * nbp + m] = -w * tp.val[q * nbp + m];
         }
         if let Some(sg) = sigma {
             let sg = &sg[q * 3..q * 3 + 3];
+            let (a0, a1, a2) = (w * sg[0], w * sg[1], w * sg[2]);
             for l in 0..nbv {
-                f[2 * l] -= w * (sg[0] * gx[l] + sg[1] * gy[l]);
-                f[2 * l + 1] -= w * (sg[1] * gx[l] + sg[2] * gy[l]);
+                let (x, y) = (lm[cx + l], lm[cy + l]);
+                f[2 * l] -= a0 * x + a1 * y;
+                f[2 * l + 1] -= a1 * x + a2 * y;
             }
         }
         if let Some(bf) = body {
@@ -1278,21 +1288,71 @@ fn element_kernel(
         }
     }
     {
-        let lhs = MatRef::from_column_major_slice(&*bt, nv, ncol);
-        let rhs = MatRef::from_column_major_slice(&*dbt, nv, ncol);
-        let dst = MatMut::from_column_major_slice_mut(kvv, nv, nv);
+        let lhs = MatRef::from_column_major_slice(&*lm, nbv, ncol);
+        let rhs = MatRef::from_column_major_slice(&*rm, r3, ncol);
+        let dst = MatMut::from_column_major_slice_mut(kv, nbv, r3);
         matmul(dst, Accum::Replace, lhs, rhs.transpose(), 1.0, Par::Seq);
     }
-    // K_vv is symmetric up to round-off: column-major = row-major
-    for a in 0..nv {
-        kmat[a * nfull..a * nfull + nv].copy_from_slice(&kvv[a * nv..(a + 1) * nv]);
+    {
+        let p = MatRef::from_column_major_slice(&*pm, nbp, nq2);
+        let l = MatRef::from_column_major_slice(&*lm, nbv, ncol);
+        let (bx, by) = bp.split_at_mut(nbp * nbv);
+        matmul(
+            MatMut::from_column_major_slice_mut(bx, nbp, nbv),
+            Accum::Replace,
+            p,
+            l.subcols(0, nq2).transpose(),
+            1.0,
+            Par::Seq,
+        );
+        matmul(
+            MatMut::from_column_major_slice_mut(by, nbp, nbv),
+            Accum::Replace,
+            p,
+            l.subcols(nq2, nq2).transpose(),
+            1.0,
+            Par::Seq,
+        );
+    }
+    // kv column-major nbv x 3 nbv: block b, entry (l, m) at l + nbv (b nbv + m).
+    let kb = |b: usize, l: usize, m: usize| kv[l + nbv * (b * nbv + m)];
+    for l in 0..nbv {
+        let (rx, ry) = ((2 * l) * nfull, (2 * l + 1) * nfull);
+        for m in 0..nbv {
+            let (xx, yy) = if m <= l {
+                (kb(0, l, m), kb(2, l, m))
+            } else {
+                (kb(0, m, l), kb(2, m, l))
+            };
+            kmat[rx + 2 * m] = xx;
+            kmat[rx + 2 * m + 1] = kb(1, m, l);
+            kmat[ry + 2 * m] = kb(1, l, m);
+            kmat[ry + 2 * m + 1] = yy;
+        }
+        for m in 0..nbp {
+            let (x, y) = (bp[m + nbp * l], bp[nbp * nbv + m + nbp * l]);
+            kmat[rx + nv + m] = x;
+            kmat[ry + nv + m] = y;
+            let prow = (nv + m) * nfull;
+            kmat[prow + 2 * l] = x;
+            kmat[prow + 2 * l + 1] = y;
+        }
+    }
+    for m in 0..nbp {
+        let prow = (nv + m) * nfull;
+        kmat[prow + nv..prow + nfull].fill(0.0);
     }
 }
 
+/// Relative residual above which a solve is refined (see `solve_refined`).
+const REFINE_ABOVE: f64 = 1e-12;
+
 /// Scratch length per kernel invocation.
 fn kernel_scratch_len(k: usize, nq: usize) -> usize {
-    let nv = 2 * (k + 1) * (k + 1);
-    2 * nv * 3 * nq * nq + nv * nv
+    let nbv = (k + 1) * (k + 1);
+    let nbp = k * k;
+    let nq2 = nq * nq;
+    nbv * 2 * nq2 + 3 * nbv * 2 * nq2 + nbp * nq2 + 3 * nbv * nbv + 2 * nbp * nbv
 }
 
 /// Elements are processed in this many contiguous groups, each with its own
@@ -1386,5 +1446,14 @@ fn reduce_ring0(k: usize, full: &[f64], lever: &[[f64; 2]], out: &mut [f64]) {
             ko[(nk + r) * nred + nk + s] = rr[s];
         }
         fo[nk + r] = fr;
+    }
+    // T^T K T is symmetric; make its rounding symmetric too.
+    for r in 0..3 {
+        for s in 0..r {
+            let (i, j) = ((nk + r) * nred + nk + s, (nk + s) * nred + nk + r);
+            let v = 0.5 * (ko[i] + ko[j]);
+            ko[i] = v;
+            ko[j] = v;
+        }
     }
 }
