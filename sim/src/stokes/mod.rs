@@ -1247,33 +1247,46 @@ fn element_kernel(
                 d[a][b] *= w;
             }
         }
-        let (cx, cy) = (q * nbv, (nq2 + q) * nbv);
-        let (rx, ry) = (q * r3, (nq2 + q) * r3);
+        // Point q's columns: G_x in lm[q nbv..], G_y in lm[(nq2 + q) nbv..],
+        // and the three R blocks likewise (slices, so the loops vectorize).
+        let (lo, hi) = lm.split_at_mut(nq2 * nbv);
+        let lx = &mut lo[q * nbv..(q + 1) * nbv];
+        let ly = &mut hi[q * nbv..(q + 1) * nbv];
+        let (lo, hi) = rm.split_at_mut(nq2 * r3);
+        let rx = &mut lo[q * r3..(q + 1) * r3];
+        let ry = &mut hi[q * r3..(q + 1) * r3];
+        let (rx0, rx12) = rx.split_at_mut(nbv);
+        let (rx1, rx2) = rx12.split_at_mut(nbv);
+        let (ry0, ry12) = ry.split_at_mut(nbv);
+        let (ry1, ry2) = ry12.split_at_mut(nbv);
+        let dxi = &tv.dxi[q * nbv..(q + 1) * nbv];
+        let deta = &tv.deta[q * nbv..(q + 1) * nbv];
         for l in 0..nbv {
-            let dxi = tv.dxi[q * nbv + l];
-            let deta = tv.deta[q * nbv + l];
-            let x = g[2] * dxi + g[4] * deta;
-            let y = g[3] * dxi + g[5] * deta;
-            lm[cx + l] = x;
-            lm[cy + l] = y;
+            let x = g[2] * dxi[l] + g[4] * deta[l];
+            let y = g[3] * dxi[l] + g[5] * deta[l];
+            lx[l] = x;
+            ly[l] = y;
             // xx: g_x (D00 x + D02 y) + g_y (D20 x + D22 y)
-            rm[rx + l] = d[0][0] * x + d[0][2] * y;
-            rm[ry + l] = d[2][0] * x + d[2][2] * y;
+            rx0[l] = d[0][0] * x + d[0][2] * y;
+            ry0[l] = d[2][0] * x + d[2][2] * y;
             // yx (row y, column x): g_x (D20 x + D22 y) + g_y (D10 x + D12 y)
-            rm[rx + nbv + l] = d[2][0] * x + d[2][2] * y;
-            rm[ry + nbv + l] = d[1][0] * x + d[1][2] * y;
+            rx1[l] = d[2][0] * x + d[2][2] * y;
+            ry1[l] = d[1][0] * x + d[1][2] * y;
             // yy: g_x (D21 y + D22 x) + g_y (D11 y + D12 x)
-            rm[rx + 2 * nbv + l] = d[2][1] * y + d[2][2] * x;
-            rm[ry + 2 * nbv + l] = d[1][1] * y + d[1][2] * x;
+            rx2[l] = d[2][1] * y + d[2][2] * x;
+            ry2[l] = d[1][1] * y + d[1][2] * x;
         }
-        for m in 0..nbp {
-            pm[q * nbp + m] = -w * tp.val[q * nbp + m];
+        for (pq, &v) in pm[q * nbp..(q + 1) * nbp]
+            .iter_mut()
+            .zip(&tp.val[q * nbp..(q + 1) * nbp])
+        {
+            *pq = -w * v;
         }
         if let Some(sg) = sigma {
             let sg = &sg[q * 3..q * 3 + 3];
             let (a0, a1, a2) = (w * sg[0], w * sg[1], w * sg[2]);
             for l in 0..nbv {
-                let (x, y) = (lm[cx + l], lm[cy + l]);
+                let (x, y) = (lx[l], ly[l]);
                 f[2 * l] -= a0 * x + a1 * y;
                 f[2 * l + 1] -= a1 * x + a2 * y;
             }
