@@ -222,7 +222,6 @@ fn step_bench_splits_the_step_and_stability_trials_tell_stable_from_unstable() {
     for (name, v) in [
         ("closure", p.closure),
         ("stokes assembly", p.stokes_assembly),
-        ("stokes factor", p.stokes_factor),
         ("stokes solve", p.stokes_solve),
         ("explicit", p.explicit),
         ("d assembly", p.d_assembly),
@@ -231,6 +230,16 @@ fn step_bench_splits_the_step_and_stability_trials_tell_stable_from_unstable() {
     ] {
         assert!(v > 0.0, "{name} = {v}");
     }
+    // After the first steps the Stokes solves reuse the factorization of
+    // step 0 with GMRES (a few iterations each), so none of the timed ones
+    // factors.
+    assert_eq!(p.stokes_refactors, 0.0);
+    assert_eq!(p.stokes_factor, 0.0);
+    assert!(
+        (1.0..=10.0).contains(&p.gmres_iterations),
+        "{} GMRES iterations per step",
+        p.gmres_iterations
+    );
     assert!(
         p.total() <= row.wall * 1.001,
         "{} > {}",

@@ -363,3 +363,76 @@ fn ldlt_and_lu_agree() {
         assert!((a[i] - b[i]).abs() < 1e-11 * a.iter().fold(0.0f64, |m, v| m.max(v.abs())));
     }
 }
+
+/// The factorization of a nearby matrix (the object 0.02 away, S 1%
+/// different) preconditions GMRES to the direct solution: a few
+/// iterations, residual below the tolerance 1e-13, the unknowns within
+/// 1e-11 of a fresh direct solve (relative to their largest). With one
+/// iteration allowed GMRES cannot converge and the solver factors afresh,
+/// matching the direct solve bit for bit.
+#[test]
+fn a_reused_factorization_preconditions_gmres_to_the_direct_solution() {
+    use activenem_sim::stokes::{Reuse, sample_forcing};
+    let mk = |x: [f64; 2]| {
+        let mesh = Mesh::new(Container::PAPER_CIRCLE, 1.0, 3, 24, 4, 2.0).unwrap();
+        StokesSolver::new(mesh, None, x).unwrap()
+    };
+    let (x0, x1) = ([0.5, 0.2], [0.52, 0.21]);
+    for (max_iterations, expect_reuse) in [(10, true), (1, false)] {
+        let mut s = mk(x0);
+        s.set_reuse(Some(Reuse {
+            max_iterations,
+            ..Reuse::default()
+        }));
+        let (sv, sf) = sample_forcing(&s, 1.0);
+        s.assemble_and_solve(&Forcing {
+            beta: 0.5,
+            s: Some(&sv),
+            sigma_f: Some(&sf),
+            body: None,
+        })
+        .unwrap();
+        assert!(s.refactored());
+        assert_eq!(s.preconditioner_age(), Some(0));
+        // move and perturb: assemble, and solve without factoring
+        s.set_position(x1).unwrap();
+        let (sv1, sf1) = sample_forcing(&s, 1.01);
+        let forcing = Forcing {
+            beta: 0.5,
+            s: Some(&sv1),
+            sigma_f: Some(&sf1),
+            body: None,
+        };
+        s.assemble(&forcing).unwrap();
+        s.solve().unwrap();
+        let mut d = mk(x1);
+        d.assemble_and_solve(&forcing).unwrap();
+        let (x, xd) = (s.solution(), d.solution());
+        let big = xd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let diff = x
+            .iter()
+            .zip(xd)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+            / big;
+        println!(
+            "max_iterations {max_iterations}: refactored {}, {} iterations, residual {:.2e}, diff {diff:.2e}",
+            s.refactored(),
+            s.last_iterations(),
+            s.relative_residual()
+        );
+        if expect_reuse {
+            assert!(!s.refactored());
+            assert_eq!(s.preconditioner_age(), Some(1));
+            assert!((1..=10).contains(&s.last_iterations()));
+            assert!(s.relative_residual() <= 1e-13);
+            assert!(
+                diff < 1e-11,
+                "GMRES differs from the direct solve by {diff:.2e}"
+            );
+        } else {
+            assert!(s.refactored());
+            assert_eq!(s.last_iterations(), 0);
+            assert_eq!(x, xd, "a fresh factorization is the direct solve");
+        }
+    }
+}

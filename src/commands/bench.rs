@@ -44,7 +44,7 @@ fn ms(s: f64) -> f64 {
 fn print_row(r: &StepBenchRow) {
     let p = &r.parts;
     println!(
-        "{:>2} {:>4}x{:<2} {:>6} {:>6} {:>7.2} | {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>6.2} | {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>6.2} | {:>6.3}",
+        "{:>2} {:>4}x{:<2} {:>6} {:>6} {:>7.2} | {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>5.2} {:>6.3} | {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>6.2} | {:>6.3}",
         r.k,
         r.n_theta,
         r.n_r,
@@ -56,6 +56,8 @@ fn print_row(r: &StepBenchRow) {
         ms(p.stokes_assembly),
         ms(p.stokes_factor),
         ms(p.stokes_solve),
+        p.gmres_iterations,
+        p.stokes_refactors,
         ms(p.explicit),
         ms(p.d_geometry),
         ms(p.d_assembly),
@@ -75,7 +77,7 @@ pub fn bench_step_cmd(opts: &StepBenchOptions) -> anyhow::Result<ExitCode> {
         opts.steps
     );
     println!(
-        "{:>2} {:>7} {:>6} {:>6} {:>7} | {:>6} {:>6} {:>6} {:>6} {:>6} | {:>6} {:>6} {:>6} {:>6} {:>6} | {:>6}",
+        "{:>2} {:>7} {:>6} {:>6} {:>7} | {:>6} {:>6} {:>6} {:>6} {:>6} {:>5} {:>6} | {:>6} {:>6} {:>6} {:>6} {:>6} | {:>6}",
         "k",
         "mesh",
         "nodes",
@@ -86,6 +88,8 @@ pub fn bench_step_cmd(opts: &StepBenchOptions) -> anyhow::Result<ExitCode> {
         "S.asm",
         "S.fac",
         "S.sol",
+        "GMRES",
+        "refac",
         "D.expl",
         "D.geo",
         "D.asm",
@@ -99,7 +103,7 @@ pub fn bench_step_cmd(opts: &StepBenchOptions) -> anyhow::Result<ExitCode> {
         print_row(&row);
     }
     println!(
-        "DOFs: Stokes unknowns (velocity, 3 rigid, pressure) + D11 + D12. S.*: Stokes geometry, assembly, factorization, solve; D.*: explicit right-hand side, geometry, assembly, Cholesky, solves; output: frame through the MCAP writer amortised over the output interval."
+        "DOFs: Stokes unknowns (velocity, 3 rigid, pressure) + D11 + D12. S.*: Stokes geometry, assembly (element data at the quadrature points; the matrix only on steps that factor), factorization, solve (GMRES on the matrix-free operator preconditioned by an older factorization, or triangular solves after a new one); GMRES: iterations per step; refac: fraction of steps that factored (ACTIVENEM_STOKES_REUSE=0 factors every step, to compare); D.*: explicit right-hand side, geometry, assembly, Cholesky, solves; output: frame through the MCAP writer amortised over the output interval."
     );
     if opts.stability {
         println!();

@@ -160,15 +160,25 @@ pub fn bench_track() -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// `activenem bench stokes`: assembly, factorization and solve against DOFs.
+/// `activenem bench stokes`: assembly, factorization and solve against DOFs,
+/// and the time stepper's solve that reuses an older factorization.
 pub fn bench_stokes() -> anyhow::Result<ExitCode> {
     println!(
-        "{:>3} {:>7} {:>4} {:>8} {:>12} {:>10} {:>9} {:>9}",
-        "k", "n_theta", "n_r", "DOFs", "assembly ms", "factor ms", "solve ms", "total ms"
+        "{:>3} {:>7} {:>4} {:>8} {:>12} {:>10} {:>9} {:>9} | {:>9} {:>6}",
+        "k",
+        "n_theta",
+        "n_r",
+        "DOFs",
+        "assembly ms",
+        "factor ms",
+        "solve ms",
+        "total ms",
+        "reuse ms",
+        "GMRES"
     );
     for r in bench_stokes_default(5)? {
         println!(
-            "{:>3} {:>7} {:>4} {:>8} {:>12.2} {:>10.2} {:>9.2} {:>9.2}",
+            "{:>3} {:>7} {:>4} {:>8} {:>12.2} {:>10.2} {:>9.2} {:>9.2} | {:>9.2} {:>6.1}",
             r.k,
             r.n_theta,
             r.n_r,
@@ -176,9 +186,14 @@ pub fn bench_stokes() -> anyhow::Result<ExitCode> {
             r.assembly_ms,
             r.factor_ms,
             r.solve_ms,
-            r.assembly_ms + r.factor_ms + r.solve_ms
+            r.assembly_ms + r.factor_ms + r.solve_ms,
+            r.reuse_ms,
+            r.reuse_iterations
         );
     }
+    println!(
+        "total: assemble + factor + solve (every solve factors). reuse: one time step's solve as the stepper does it (element data, then GMRES on the matrix-free operator preconditioned by the factorization of up to 5 steps before, the object moving (2e-4, 1e-4) and S growing 0.2% per step), with its mean GMRES iterations."
+    );
     Ok(ExitCode::SUCCESS)
 }
 

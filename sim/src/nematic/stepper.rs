@@ -14,7 +14,7 @@ use super::{
 use crate::closure::{Bingham, ClosureError};
 use crate::geometry::Vec2;
 use crate::mesh::Mesh;
-use crate::stokes::{Forcing, ObjectLoads, RigidDof, StokesError, StokesSolver};
+use crate::stokes::{Forcing, ObjectLoads, Reuse, RigidDof, StokesError, StokesSolver};
 use std::time::Instant;
 
 /// Why a step failed.
@@ -135,11 +135,14 @@ pub struct StepTimings {
     pub closure: f64,
     /// Stokes: exact geometry at the quadrature points for the new x_o.
     pub stokes_geometry: f64,
-    /// Stokes: element matrices, ring-0 reduction, scatter.
+    /// Stokes: the element data at the quadrature points (and, when the
+    /// step factors, the element matrices, ring-0 reduction and scatter).
     pub stokes_assembly: f64,
-    /// Stokes: numeric factorization.
+    /// Stokes: numeric factorization (the steps that factor).
     pub stokes_factor: f64,
-    /// Stokes: triangular solves, refinement, loads, post-processing.
+    /// Stokes: GMRES with the matrix-free operator and the older
+    /// factorization, or the triangular solves and refinement after a new
+    /// one; loads and post-processing.
     pub stokes_solve: f64,
     /// D: velocity and its gradient at the quadrature points, the explicit
     /// right-hand side and its load vector.
@@ -152,6 +155,11 @@ pub struct StepTimings {
     pub d_factor: f64,
     /// D: SBDF2 right-hand side and the two solves.
     pub d_solve: f64,
+    /// Stokes solves that factored (the others reused an older
+    /// factorization with GMRES); a count, not seconds.
+    pub stokes_refactors: f64,
+    /// GMRES iterations of the Stokes solves; a count, not seconds.
+    pub gmres_iterations: f64,
 }
 
 impl StepTimings {
@@ -170,10 +178,12 @@ impl StepTimings {
             d_assembly: self.d_assembly * f,
             d_factor: self.d_factor * f,
             d_solve: self.d_solve * f,
+            stokes_refactors: self.stokes_refactors * f,
+            gmres_iterations: self.gmres_iterations * f,
         }
     }
 
-    /// Sum of every part.
+    /// Sum of every part (seconds; not the counts).
     pub fn total(&self) -> f64 {
         self.closure
             + self.stokes_geometry
@@ -185,6 +195,16 @@ impl StepTimings {
             + self.d_assembly
             + self.d_factor
             + self.d_solve
+    }
+}
+
+/// The Stokes solver's reuse of factorizations: [`Reuse::default`], or none
+/// with `ACTIVENEM_STOKES_REUSE=0` (a factorization every step, to compare;
+/// the results differ at the GMRES tolerance, 1e-13).
+fn stokes_reuse() -> Option<Reuse> {
+    match std::env::var("ACTIVENEM_STOKES_REUSE").as_deref() {
+        Ok("0") => None,
+        _ => Some(Reuse::default()),
     }
 }
 
@@ -221,6 +241,39 @@ pub struct Stepper {
     dt: f64,
     min_gap: f64,
     timings: StepTimings,
+    /// What the Stokes preconditioner was factored from.
+    pre: PreconditionerSource,
+    /// A restored checkpoint's flow solution for the current level.
+    pending: Option<StokesMemory>,
+}
+
+/// The input of the Stokes matrix the preconditioning factorization was
+/// built from: assembling it again gives the same factorization bit for bit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PreconditionerSource {
+    /// `S` at the quadrature points.
+    pub s: Vec<f64>,
+    /// Object centre.
+    pub x_o: Vec2,
+    /// beta.
+    pub beta: f64,
+}
+
+/// What a checkpoint keeps of the Stokes solver so a resumed run solves
+/// exactly as the uninterrupted one: the last solution (the flow at the
+/// checkpoint's level and the next GMRES start) and the preconditioner.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StokesMemory {
+    /// The last solution (velocity, rigid, pressure unknowns).
+    pub solution: Vec<f64>,
+    /// The one before it, if any.
+    pub previous: Option<Vec<f64>>,
+    /// Its relative residual.
+    pub residual: f64,
+    /// Its GMRES iterations.
+    pub iterations: usize,
+    /// The preconditioner and its age in solves, if one is held.
+    pub preconditioner: Option<(PreconditionerSource, u64)>,
 }
 
 impl std::fmt::Debug for Stepper {
@@ -247,6 +300,7 @@ impl Stepper {
         let nq = mesh.k + 3;
         let mut stokes = StokesSolver::new(mesh.clone(), Some(nq), x_o)?;
         stokes.set_rigid(rigid);
+        stokes.set_reuse(stokes_reuse());
         let op = DOperator::new(&mesh, nq)?;
         let n = op.n();
         if d.len() != 2 * n {
@@ -293,6 +347,12 @@ impl Stepper {
             dt,
             min_gap,
             timings: StepTimings::default(),
+            pre: PreconditionerSource {
+                s: vec![0.0; 5 * nqt],
+                x_o,
+                beta: 0.0,
+            },
+            pending: None,
             mesh,
         })
     }
@@ -339,6 +399,58 @@ impl Stepper {
         self.geom.update(&self.mesh, state.x_o);
         self.state = state;
         self.flow = None;
+        self.pending = None;
+        // without a restored memory the next solve factors afresh
+        self.stokes.forget_preconditioner();
+        Ok(())
+    }
+
+    /// What a checkpoint at the current level keeps of the Stokes solver
+    /// (`None` before the first flow solve).
+    pub fn stokes_memory(&self) -> Option<StokesMemory> {
+        self.flow?;
+        Some(StokesMemory {
+            solution: self.stokes.solution().to_vec(),
+            previous: self.stokes.previous_solution().map(<[f64]>::to_vec),
+            residual: self.stokes.relative_residual(),
+            iterations: self.stokes.last_iterations(),
+            preconditioner: self
+                .stokes
+                .preconditioner_age()
+                .map(|age| (self.pre.clone(), age)),
+        })
+    }
+
+    /// Restores the Stokes memory of a checkpoint (after
+    /// [`Stepper::set_state`]): factors the preconditioner again from its
+    /// source, and makes the next flow solve take the saved solution.
+    pub fn restore_stokes_memory(&mut self, m: StokesMemory) -> Result<(), StepError> {
+        if m.solution.len() != self.stokes.n_dofs() {
+            return Err(StepError::Length {
+                name: "stokes solution",
+                got: m.solution.len(),
+                want: self.stokes.n_dofs(),
+            });
+        }
+        if let Some((src, age)) = &m.preconditioner {
+            if src.s.len() != self.pre.s.len() {
+                return Err(StepError::Length {
+                    name: "preconditioner S",
+                    got: src.s.len(),
+                    want: self.pre.s.len(),
+                });
+            }
+            self.stokes.set_position(src.x_o)?;
+            self.stokes.assemble(&Forcing {
+                beta: src.beta,
+                s: Some(&src.s),
+                sigma_f: None,
+                body: None,
+            })?;
+            self.stokes.adopt_preconditioner(*age)?;
+            self.pre = src.clone();
+        }
+        self.pending = Some(m);
         Ok(())
     }
 
@@ -379,10 +491,28 @@ impl Stepper {
             body: None,
         })?;
         self.timings.stokes_assembly += lap(&mut t0);
-        self.stokes.factor()?;
-        self.timings.stokes_factor += lap(&mut t0);
-        self.stokes.solve()?;
-        self.timings.stokes_solve += lap(&mut t0);
+        if let Some(m) = self.pending.take() {
+            // the flow of a restored checkpoint: its solution, not a new one
+            self.stokes.accept_solution(
+                &m.solution,
+                m.previous.as_deref(),
+                m.residual,
+                m.iterations,
+            )?;
+        } else {
+            self.stokes.solve()?;
+            if self.stokes.refactored() {
+                self.timings.stokes_refactors += 1.0;
+                self.pre.s.copy_from_slice(&self.fields.s);
+                self.pre.x_o = self.state.x_o;
+                self.pre.beta = p.beta;
+            }
+        }
+        let total = lap(&mut t0);
+        let fs = self.stokes.factor_seconds().min(total);
+        self.timings.stokes_factor += fs;
+        self.timings.stokes_solve += total - fs;
+        self.timings.gmres_iterations += self.stokes.last_iterations() as f64;
         let [ux, uy, omega] = self.stokes.rigid_velocity();
         let iters = &self.fields.iters;
         let out = FlowOutput {

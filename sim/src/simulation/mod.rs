@@ -15,7 +15,10 @@ pub use writers::{McapWriter, MemoryWriter, Writer};
 
 use crate::geometry::Container;
 use crate::mesh::Mesh;
-use crate::nematic::{FlowOutput, InitialField, State, StepError, StepParams, Stepper, initial_d};
+use crate::nematic::{
+    FlowOutput, InitialField, PreconditionerSource, State, StepError, StepParams, Stepper,
+    StokesMemory, initial_d,
+};
 use crate::stokes::RigidDof;
 use activenem_schemas::proto;
 use activenem_schemas::scenario::{ContainerShape, Dof, Field, InitialState, Scenario};
@@ -208,22 +211,41 @@ impl Simulation {
             name: name.into(),
             values: values.to_vec(),
         };
+        let mut arrays = vec![
+            arr("d", &st.d),
+            arr("d_prev", &st.d_prev),
+            arr("b_prev", &st.b_prev),
+            arr("b_warm", &st.b_warm),
+        ];
+        let mut scalars = vec![
+            arr("x_o", &st.x_o),
+            arr("x_o_prev", &st.x_o_prev),
+            arr("u_prev", &st.u_prev),
+            arr("has_prev", &[if st.has_prev { 1.0 } else { 0.0 }]),
+        ];
+        // The Stokes solver's memory (its last solution, and what its
+        // preconditioner was factored from), so a resumed run is bit for
+        // bit the uninterrupted one.
+        if let Some(m) = self.stepper.stokes_memory() {
+            arrays.push(arr("stokes_solution", &m.solution));
+            if let Some(p) = &m.previous {
+                arrays.push(arr("stokes_previous_solution", p));
+            }
+            scalars.push(arr("stokes_residual", &[m.residual]));
+            scalars.push(arr("stokes_iterations", &[m.iterations as f64]));
+            if let Some((src, age)) = &m.preconditioner {
+                arrays.push(arr("stokes_pre_s", &src.s));
+                scalars.push(arr("stokes_pre_x_o", &src.x_o));
+                scalars.push(arr("stokes_pre_beta", &[src.beta]));
+                scalars.push(arr("stokes_pre_age", &[*age as f64]));
+            }
+        }
         proto::Checkpoint {
             t: st.t,
             step: st.step,
             dt: self.stepper.dt(),
-            arrays: vec![
-                arr("d", &st.d),
-                arr("d_prev", &st.d_prev),
-                arr("b_prev", &st.b_prev),
-                arr("b_warm", &st.b_warm),
-            ],
-            scalars: vec![
-                arr("x_o", &st.x_o),
-                arr("x_o_prev", &st.x_o_prev),
-                arr("u_prev", &st.u_prev),
-                arr("has_prev", &[if st.has_prev { 1.0 } else { 0.0 }]),
-            ],
+            arrays,
+            scalars,
         }
     }
 
@@ -260,7 +282,40 @@ impl Simulation {
         };
         self.stepper
             .set_state(state)
-            .map_err(|e| SimError::Checkpoint(e.to_string()))
+            .map_err(|e| SimError::Checkpoint(e.to_string()))?;
+        // Checkpoints written before the solver kept a memory have none:
+        // the resumed run then factors at its first step.
+        if c.arrays.iter().any(|a| a.name == "stokes_solution") {
+            let one = |name: &str| -> Result<f64, SimError> {
+                get(&c.scalars, name)?
+                    .first()
+                    .copied()
+                    .ok_or_else(|| SimError::Checkpoint(format!("`{name}` is empty")))
+            };
+            let preconditioner = if c.arrays.iter().any(|a| a.name == "stokes_pre_s") {
+                Some((
+                    PreconditionerSource {
+                        s: get(&c.arrays, "stokes_pre_s")?,
+                        x_o: two(get(&c.scalars, "stokes_pre_x_o")?, "stokes_pre_x_o")?,
+                        beta: one("stokes_pre_beta")?,
+                    },
+                    one("stokes_pre_age")? as u64,
+                ))
+            } else {
+                None
+            };
+            let m = StokesMemory {
+                solution: get(&c.arrays, "stokes_solution")?,
+                previous: get(&c.arrays, "stokes_previous_solution").ok(),
+                residual: one("stokes_residual")?,
+                iterations: one("stokes_iterations")? as usize,
+                preconditioner,
+            };
+            self.stepper
+                .restore_stokes_memory(m)
+                .map_err(|e| SimError::Checkpoint(e.to_string()))?;
+        }
+        Ok(())
     }
 
     fn frame(&self) -> proto::Frame {

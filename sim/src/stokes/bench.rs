@@ -28,6 +28,13 @@ pub struct BenchRow {
     pub solve_ms: f64,
     /// Relative residual of the last solve.
     pub residual: f64,
+    /// A time step's solve with [`crate::stokes::Reuse::default`]: element
+    /// data plus GMRES on the matrix-free operator with the factorization
+    /// of a few steps before (the object moving by (2e-4, 1e-4) and `S`
+    /// growing by 0.2% per step, as in a run), milliseconds (median).
+    pub reuse_ms: f64,
+    /// Mean GMRES iterations of those solves.
+    pub reuse_iterations: f64,
     /// Times the LDL^T factorization failed its check and LU was used.
     pub ldlt_fallbacks: usize,
 }
@@ -37,13 +44,11 @@ fn median(v: &mut [f64]) -> f64 {
     v[v.len() / 2]
 }
 
-/// Time `reps` assemble / factor / solve cycles of a free object with an
-/// anisotropic viscosity and an active stress, circle container R = 2,
-/// object a = 1 at (0.5, 0.2).
-pub fn bench_stokes(k: usize, n_theta: usize, n_r: usize, reps: usize) -> Result<BenchRow> {
-    let mesh = Mesh::new(Container::PAPER_CIRCLE, 1.0, k, n_theta, n_r, 2.0)?;
-    let mut s = StokesSolver::new(mesh, None, [0.5, 0.2])?;
-    s.set_rigid([RigidDof::Free; 3]);
+/// A smooth anisotropic viscosity `S` (`amp` times the fourth moments of
+/// the director at angle `0.7 x + 0.4 y`) and active stress (its second
+/// moments) at the quadrature points of `s`: the bench's forcing, also used
+/// by tests that need a non-trivial matrix.
+pub fn sample_forcing(s: &StokesSolver, amp: f64) -> (Vec<f64>, Vec<f64>) {
     let nq = s.n_quadrature();
     let xq = s.quadrature_points();
     let mut sv = vec![0.0; 5 * nq];
@@ -51,15 +56,29 @@ pub fn bench_stokes(k: usize, n_theta: usize, n_r: usize, reps: usize) -> Result
     for q in 0..nq {
         let th = 0.7 * xq[2 * q] + 0.4 * xq[2 * q + 1];
         let (c, si) = (th.cos(), th.sin());
-        sv[5 * q..5 * q + 5].copy_from_slice(&[
+        let m4 = [
             c.powi(4),
             c.powi(3) * si,
             c * c * si * si,
             c * si.powi(3),
             si.powi(4),
-        ]);
+        ];
+        for (o, v) in sv[5 * q..5 * q + 5].iter_mut().zip(m4) {
+            *o = amp * v;
+        }
         sf[3 * q..3 * q + 3].copy_from_slice(&[c * c, c * si, si * si]);
     }
+    (sv, sf)
+}
+
+/// Time `reps` assemble / factor / solve cycles of a free object with an
+/// anisotropic viscosity and an active stress, circle container R = 2,
+/// object a = 1 at (0.5, 0.2).
+pub fn bench_stokes(k: usize, n_theta: usize, n_r: usize, reps: usize) -> Result<BenchRow> {
+    let mesh = Mesh::new(Container::PAPER_CIRCLE, 1.0, k, n_theta, n_r, 2.0)?;
+    let mut s = StokesSolver::new(mesh, None, [0.5, 0.2])?;
+    s.set_rigid([RigidDof::Free; 3]);
+    let (sv, sf) = sample_forcing(&s, 1.0);
     let f = Forcing {
         beta: 1.0,
         s: Some(&sv),
@@ -81,6 +100,25 @@ pub fn bench_stokes(k: usize, n_theta: usize, n_r: usize, reps: usize) -> Result
         tf.push((t2 - t1).as_secs_f64() * 1e3);
         ts.push((t3 - t2).as_secs_f64() * 1e3);
     }
+    let (residual, ldlt_fallbacks) = (s.relative_residual(), s.ldlt_fallbacks());
+    // The time stepper's regime: reuse the factorization, move a little.
+    s.set_reuse(Some(super::Reuse::default()));
+    s.assemble_and_solve(&f)?;
+    let mut tr = Vec::new();
+    let mut its = 0usize;
+    let x0 = s.position();
+    for i in 1..=reps.max(1) {
+        let x = [x0[0] + 2e-4 * i as f64, x0[1] + 1e-4 * i as f64];
+        s.set_position(x)?;
+        let amp = 1.0 + 2e-3 * i as f64;
+        let svi: Vec<f64> = sv.iter().map(|v| amp * v).collect();
+        let fi = Forcing { s: Some(&svi), ..f };
+        let t0 = Instant::now();
+        s.assemble(&fi)?;
+        s.solve()?;
+        tr.push(t0.elapsed().as_secs_f64() * 1e3);
+        its += s.last_iterations();
+    }
     Ok(BenchRow {
         k,
         n_theta,
@@ -90,8 +128,10 @@ pub fn bench_stokes(k: usize, n_theta: usize, n_r: usize, reps: usize) -> Result
         assembly_ms: median(&mut ta),
         factor_ms: median(&mut tf),
         solve_ms: median(&mut ts),
-        residual: s.relative_residual(),
-        ldlt_fallbacks: s.ldlt_fallbacks(),
+        residual,
+        ldlt_fallbacks,
+        reuse_ms: median(&mut tr),
+        reuse_iterations: its as f64 / reps.max(1) as f64,
     })
 }
 

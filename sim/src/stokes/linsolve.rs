@@ -34,7 +34,7 @@ pub(crate) struct LuState {
 pub(crate) struct LdltState {
     perm: PermutedLower,
     symbolic: SymbolicCholesky<usize>,
-    pub(crate) values: Vec<f64>,
+    values: Vec<f64>,
     signs: Vec<i8>,
     factor_buf: MemBuffer,
     solve_buf: MemBuffer,
@@ -81,7 +81,7 @@ pub(crate) struct PermutedLower {
     /// `inv[i]` = permuted index of original index `i`.
     inv: Vec<usize>,
     /// Gathered values.
-    pub(crate) values: Vec<f64>,
+    values: Vec<f64>,
     /// Permuted right-hand side for the solves.
     work: Vec<f64>,
 }

@@ -14,20 +14,29 @@
 //! `s11, s12, s22`; a body force as 2 numbers.
 //!
 //! The sparsity pattern never changes for a mesh: it is analysed once
-//! (AMD + symbolic LDL^T by default, or COLAMD + symbolic LU), and each solve
-//! re-assembles in place (rayon over
-//! elements into per-element buffers, then a sequential scatter through
-//! precomputed positions), refactors numerically and solves, reusing all
-//! buffers.
+//! (AMD + symbolic LDL^T by default, or COLAMD + symbolic LU). Assembly
+//! prepares per element the basis gradients, the weighted viscosity and the
+//! right-hand side at the quadrature points (rayon over elements); the
+//! element matrices, their scatter into the global matrix (sequential,
+//! through precomputed positions) and the numeric refactorization follow
+//! only when a factorization is needed. By default every solve factors.
+//! With [`StokesSolver::set_reuse`] (the time stepper's setting), a solve
+//! instead runs GMRES on the matrix-free operator, preconditioned by the last
+//! factorization (of a nearby matrix: the object a little elsewhere, `S` a
+//! little different) and started from the extrapolation of the last two
+//! solutions, to the relative residual 1e-13; it factors afresh when the
+//! factorization is too old or GMRES needs too many iterations. Either way
+//! no buffer is allocated after the first solve.
 
 // Dense index loops are the clearest form for the element kernels.
 #![allow(clippy::needless_range_loop)]
 
 mod bench;
+mod krylov;
 mod linsolve;
 mod resistance;
 
-pub use bench::{BenchRow, bench_stokes, bench_stokes_default};
+pub use bench::{BenchRow, bench_stokes, bench_stokes_default, sample_forcing};
 pub(crate) use linsolve::PermutedLower;
 use linsolve::{LdltState, LuState};
 pub use linsolve::{LinearSolver, supernodal_threshold};
@@ -69,6 +78,31 @@ pub enum StokesError {
     /// DOFs are free.
     #[error("the system must be (re-)assembled before solving")]
     NotAssembled,
+}
+
+/// Reuse of an older LDL^T factorization as a GMRES preconditioner (see
+/// [`StokesSolver::set_reuse`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reuse {
+    /// Most solves one factorization preconditions.
+    pub max_age: u64,
+    /// Most GMRES iterations before factoring afresh.
+    pub max_iterations: usize,
+    /// Relative residual `|b - A x| / |b|` GMRES must reach.
+    pub tol: f64,
+}
+
+impl Default for Reuse {
+    /// 200 solves, 10 iterations, 1e-13: the time-step probe of session 3
+    /// measured 3 to 4 iterations to 1e-15 with a factorization 55 steps
+    /// old (dt = 0.1), the solution within 4e-14 of the direct one.
+    fn default() -> Self {
+        Self {
+            max_age: 200,
+            max_iterations: 10,
+            tol: 1e-13,
+        }
+    }
 }
 
 /// Convenience result type.
@@ -140,6 +174,20 @@ enum Target {
     Fixed,
 }
 
+/// Where a local DOF of the full element layout (velocity `2 l + c`, then
+/// pressure) lives, for the matrix-free operator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Full {
+    /// Global unknown.
+    Unknown(u32),
+    /// Container wall velocity component (index into `wall_values`).
+    Wall(u32),
+    /// Object node: rigid motion with lever `rigid_lever[j]`, component c.
+    Rigid(u32, u8),
+    /// The pinned pressure.
+    Zero,
+}
+
 const NO_POS: u32 = u32::MAX;
 /// Largest supported order (stack scratch sizes).
 pub const MAX_ORDER: usize = 7;
@@ -172,12 +220,25 @@ pub struct StokesSolver {
     // rigid transform for ring-0 elements: per angular element, per object
     // local node j, the (-sin, cos) * a lever.
     rigid_lever: Vec<[f64; 2]>,
+    /// Full local layout of each element, `nfull` per element.
+    fmap: Vec<Full>,
+    /// Per-element data of the assembled forcing ([`prepare_kernel`]).
+    edata: Vec<f64>,
+    /// Per-element outputs of the matrix-free operator.
+    ybuf: Vec<f64>,
+    /// Whether `values`/`rhs` hold the matrix of the last assembly.
+    matrix_built: bool,
     // linear system
     col_ptr: Vec<usize>,
     row_idx: Vec<usize>,
     values: Vec<f64>,
     rhs: Vec<f64>,
     sol: Vec<f64>,
+    /// The solution before the last one (GMRES starts from the linear
+    /// extrapolation of the two).
+    sol_prev: Vec<f64>,
+    /// How many solutions `sol` and `sol_prev` hold (0, 1 or 2).
+    n_sols: u8,
     pos: Vec<u32>,  // per element, stride nfull^2
     elem: Vec<f64>, // per element full matrix + rhs, stride nfull^2 + nfull
     kscratch: Vec<f64>,
@@ -189,6 +250,13 @@ pub struct StokesSolver {
     diag_pos: Vec<usize>,
     lu: Option<LuState>,
     ldlt: Option<LdltState>,
+    reuse: Option<Reuse>,
+    gmres: Option<krylov::Gmres>,
+    /// Solves since `ldlt` was factored, while it may precondition.
+    pre_age: Option<u64>,
+    refactored: bool,
+    last_iterations: usize,
+    factor_seconds: f64,
     method: LinearSolver,
     factored_with: Option<LinearSolver>,
     rigid_col_saved: [Vec<f64>; 3],
@@ -328,6 +396,39 @@ impl StokesSolver {
             }
         }
 
+        // The full local layout of every element (matrix-free operator).
+        let mut fmap = vec![Full::Zero; n_el * nfull];
+        for e in 0..n_el {
+            let (et, er) = (e / n_r, e % n_r);
+            let fm = &mut fmap[e * nfull..(e + 1) * nfull];
+            for j in 0..k1 {
+                for i in 0..k1 {
+                    let l = j * k1 + i;
+                    let a = (et * k + j) % n_ang;
+                    let r = er * k + i;
+                    for c in 0..2 {
+                        fm[2 * l + c] = if r == 0 {
+                            Full::Rigid((et * k1 + j) as u32, c as u8)
+                        } else if r == n_rad - 1 {
+                            Full::Wall((2 * a + c) as u32)
+                        } else {
+                            Full::Unknown((2 * (a * (n_rad - 2) + r - 1) + c) as u32)
+                        };
+                    }
+                }
+            }
+            for j in 0..k {
+                for i in 0..k {
+                    let gp = ((et * (k - 1) + j) % n_pang) * n_prad + er * (k - 1) + i;
+                    fm[2 * nbv + j * k + i] = if gp == 0 {
+                        Full::Zero
+                    } else {
+                        Full::Unknown((p_offset + gp - 1) as u32)
+                    };
+                }
+            }
+        }
+
         // Sparsity pattern.
         let mut cols: Vec<Vec<usize>> = vec![Vec::new(); n_unknowns];
         for e in 0..n_el {
@@ -417,11 +518,17 @@ impl StokesSolver {
             nred0,
             targets,
             rigid_lever,
+            fmap,
+            edata: vec![0.0; n_el * data_len(k, nq)],
+            ybuf: vec![0.0; n_el * nfull],
+            matrix_built: false,
             col_ptr,
             row_idx,
             values: vec![0.0; nnz],
             rhs: vec![0.0; n_unknowns],
             sol: vec![0.0; 3 * n_unknowns],
+            sol_prev: vec![0.0; n_unknowns],
+            n_sols: 0,
             pos,
             elem: vec![0.0; n_el * (nfull * nfull + nfull)],
             kscratch: vec![0.0; N_GROUPS * kernel_scratch_len(k, nq)],
@@ -432,6 +539,12 @@ impl StokesSolver {
             diag_pos,
             lu: None,
             ldlt: None,
+            reuse: None,
+            gmres: None,
+            pre_age: None,
+            refactored: false,
+            last_iterations: 0,
+            factor_seconds: 0.0,
             method: LinearSolver::Ldlt,
             factored_with: None,
             rigid_col_saved,
@@ -618,14 +731,70 @@ impl StokesSolver {
             }
         }
         self.forcing_copy_beta = forcing.beta;
+        let nq2 = self.nq * self.nq;
+        let k = self.k;
+        {
+            let geom = &self.geom;
+            let tv = &self.tab_v;
+            let tp = &self.tab_p;
+            let dl = data_len(k, self.nq);
+            self.edata
+                .par_chunks_mut(dl)
+                .enumerate()
+                .for_each(|(e, data)| {
+                    let rng = e * nq2..(e + 1) * nq2;
+                    prepare_kernel(
+                        k,
+                        tv,
+                        tp,
+                        &geom[rng.start * GEOM_STRIDE..rng.end * GEOM_STRIDE],
+                        forcing.beta,
+                        forcing.s.map(|s| &s[rng.start * 5..rng.end * 5]),
+                        forcing.sigma_f.map(|s| &s[rng.start * 3..rng.end * 3]),
+                        forcing.body.map(|s| &s[rng.start * 2..rng.end * 2]),
+                        data,
+                    );
+                });
+        }
+        let mask = Some(std::array::from_fn(|r| self.rigid[r].is_free()));
+        if mask != self.assembled_mask {
+            // a factorization with other free DOFs cannot precondition
+            self.pre_age = None;
+        }
+        self.assembled_mask = mask;
+        self.factored_with = None;
+        self.matrix_built = false;
+        // The matrix is formed only when a factorization needs it: a solve
+        // that reuses an older factorization applies the operator
+        // matrix-free.
+        if !self.can_reuse() {
+            self.build_matrix();
+        }
+        Ok(())
+    }
+
+    /// Whether the next solve may reuse the held factorization.
+    fn can_reuse(&self) -> bool {
+        match (self.reuse, self.pre_age) {
+            (Some(r), Some(age)) => age < r.max_age && self.ldlt.is_some(),
+            _ => false,
+        }
+    }
+
+    /// Element matrices from the prepared data, the ring-0 reduction to the
+    /// rigid DOFs, the scatter into the global matrix and right-hand side,
+    /// and the prescribed rigid DOFs.
+    fn build_matrix(&mut self) {
+        if self.matrix_built {
+            return;
+        }
         let nfull = self.nfull;
         let nq2 = self.nq * self.nq;
         let k = self.k;
         let stride = nfull * nfull + nfull;
         {
-            let geom = &self.geom;
-            let tv = &self.tab_v;
-            let tp = &self.tab_p;
+            let edata = &self.edata;
+            let dl = data_len(k, self.nq);
             let pg = self.per_group;
             let sl = kernel_scratch_len(k, self.nq);
             self.elem
@@ -635,19 +804,7 @@ impl StokesSolver {
                 .for_each(|(gi, (bufs, scratch))| {
                     for (el, buf) in bufs.chunks_mut(stride).enumerate() {
                         let e = gi * pg + el;
-                        let rng = e * nq2..(e + 1) * nq2;
-                        element_kernel(
-                            k,
-                            tv,
-                            tp,
-                            &geom[rng.start * GEOM_STRIDE..rng.end * GEOM_STRIDE],
-                            forcing.beta,
-                            forcing.s.map(|s| &s[rng.start * 5..rng.end * 5]),
-                            forcing.sigma_f.map(|s| &s[rng.start * 3..rng.end * 3]),
-                            forcing.body.map(|s| &s[rng.start * 2..rng.end * 2]),
-                            buf,
-                            scratch,
-                        );
+                        matrix_kernel(k, nq2, &edata[e * dl..(e + 1) * dl], buf, scratch);
                     }
                 });
         }
@@ -724,9 +881,7 @@ impl StokesSolver {
                 self.values[self.rigid_diag[r]] = 1.0;
             }
         }
-        self.assembled_mask = Some(std::array::from_fn(|r| self.rigid[r].is_free()));
-        self.factored_with = None;
-        Ok(())
+        self.matrix_built = true;
     }
 
     /// Choose the sparse direct method (default [`LinearSolver::Ldlt`], which
@@ -790,6 +945,7 @@ impl StokesSolver {
         if self.assembled_mask.is_none() {
             return Err(StokesError::NotAssembled);
         }
+        self.build_matrix();
         match self.factor_with(self.method) {
             Ok(()) => Ok(()),
             Err(_) if self.method == LinearSolver::Ldlt => {
@@ -820,16 +976,12 @@ impl StokesSolver {
         let steps = self.refine_steps;
         let mut res = f64::INFINITY;
         for it in 0..=steps {
-            // The matrix is exactly symmetric (see `element_kernel` and
+            // The matrix is exactly symmetric (see `matrix_kernel` and
             // `reduce_ring0`), so `A x` is computed as `A^T x`: one dot
             // product per stored column, no scattered writes.
-            for c in 0..n {
-                let (p0, p1) = (self.col_ptr[c], self.col_ptr[c + 1]);
-                let mut acc = 0.0;
-                for (&r, &v) in self.row_idx[p0..p1].iter().zip(&self.values[p0..p1]) {
-                    acc += v * x[r];
-                }
-                d[c] = b[c] - acc;
+            sym_matvec(&self.col_ptr, &self.row_idx, &self.values, x, d);
+            for (dc, &bc) in d.iter_mut().zip(b.iter()) {
+                *dc = bc - *dc;
             }
             res = d.iter().map(|v| v * v).sum::<f64>().sqrt() / bn;
             // The LDL^T solve alone leaves 5e-15..2e-14 (k = 2..4, the
@@ -853,9 +1005,12 @@ impl StokesSolver {
         if self.assembled_mask != Some(mask) {
             return Err(StokesError::NotAssembled);
         }
-        if self.factored_with.is_none() {
-            self.factor()?;
+        self.factor_seconds = 0.0;
+        if self.factored_with.is_none() && self.can_reuse() && self.solve_lagged() {
+            self.postprocess();
+            return Ok(());
         }
+        self.build_matrix();
         let n = self.n_unknowns;
         {
             let b = &mut self.sol[n..2 * n];
@@ -878,17 +1033,200 @@ impl StokesSolver {
                 }
             }
         }
+        if self.n_sols > 0 {
+            self.sol_prev.copy_from_slice(&self.sol[..n]);
+        }
+        self.n_sols = (self.n_sols + 1).min(2);
+        let t0 = std::time::Instant::now();
+        if self.factored_with.is_none() {
+            self.factor()?;
+        }
+        self.factor_seconds = t0.elapsed().as_secs_f64();
         let m = self.factored_with.expect("factored");
         let mut res = self.solve_refined(m);
         if m == LinearSolver::Ldlt && (res.is_nan() || res >= 1e-10) {
             self.ldlt_fallbacks += 1;
+            let t0 = std::time::Instant::now();
             self.factor_with(LinearSolver::Lu)?;
+            self.factor_seconds += t0.elapsed().as_secs_f64();
             res = self.solve_refined(LinearSolver::Lu);
         }
         self.last_residual = res;
+        self.refactored = true;
+        self.last_iterations = 0;
+        self.pre_age = match (self.reuse, self.factored_with) {
+            (Some(_), Some(LinearSolver::Ldlt)) => Some(0),
+            _ => None,
+        };
         if self.sol[..n].iter().any(|v| !v.is_finite()) {
             return Err(StokesError::NonFinite);
         }
+        self.postprocess();
+        Ok(())
+    }
+
+    /// GMRES on the matrix-free operator, preconditioned by the last LDL^T
+    /// factorization (of a nearby matrix) and started from the linear
+    /// extrapolation of the last two solutions; `false` (and the solution
+    /// untouched) when GMRES did not reach the tolerance within the allowed
+    /// iterations, so the caller factors afresh.
+    fn solve_lagged(&mut self) -> bool {
+        let (Some(reuse), Some(age)) = (self.reuse, self.pre_age) else {
+            return false;
+        };
+        let n = self.n_unknowns;
+        let mut gm = self
+            .gmres
+            .take()
+            .unwrap_or_else(|| krylov::Gmres::new(n, reuse.max_iterations));
+        let prescribed: [Option<f64>; 3] = std::array::from_fn(|r| match self.rigid[r] {
+            RigidDof::Prescribed(v) => Some(v),
+            RigidDof::Free => None,
+        });
+        let ctx = MatrixFree {
+            k: self.k,
+            nq2: self.nq * self.nq,
+            nfull: self.nfull,
+            dl: data_len(self.k, self.nq),
+            per_group: self.per_group,
+            edata: &self.edata,
+            fmap: &self.fmap,
+            lever: &self.rigid_lever,
+            ro: self.rigid_offset,
+            prescribed,
+        };
+        let (x, rest) = self.sol.split_at_mut(n);
+        let (b, warm) = rest.split_at_mut(n);
+        let warm = &mut warm[..n];
+        // b = sum_e (f_e - K_e lift_e): walls and prescribed rigid values
+        ctx.rhs(&self.wall_values, &mut self.ybuf, b);
+        // start: 2 x_n - x_(n-1) (or x_n), kept in `warm` until accepted
+        if self.n_sols >= 2 {
+            for ((w, &xn), &xp) in warm.iter_mut().zip(x.iter()).zip(&self.sol_prev) {
+                *w = 2.0 * xn - xp;
+            }
+        } else {
+            warm.copy_from_slice(x);
+        }
+        let ldlt = self.ldlt.as_mut().expect("LDLT");
+        let ybuf = &mut self.ybuf;
+        let info = gm.solve(
+            b,
+            warm,
+            reuse.tol,
+            1,
+            |v, out| ctx.apply(v, ybuf, out),
+            |v| ldlt.solve(v),
+        );
+        self.gmres = Some(gm);
+        let ok = info.converged && warm.iter().all(|v| v.is_finite());
+        if ok {
+            self.sol_prev.copy_from_slice(x);
+            self.n_sols = 2;
+            x.copy_from_slice(warm);
+            self.last_residual = info.residual;
+            self.last_iterations = info.iterations;
+            self.refactored = false;
+            self.pre_age = Some(age + 1);
+        }
+        ok
+    }
+
+    /// Reuse the last LDL^T factorization as a GMRES preconditioner for up
+    /// to `max_age` later solves (`None`: factor every solve, the default).
+    /// A solve that does not reach `tol` within `max_iterations` factors
+    /// afresh, so the accuracy is that of `tol` in every case.
+    pub fn set_reuse(&mut self, reuse: Option<Reuse>) {
+        if reuse.map(|r| r.max_iterations) != self.reuse.map(|r| r.max_iterations) {
+            self.gmres = None;
+        }
+        self.reuse = reuse;
+        if reuse.is_none() {
+            self.pre_age = None;
+        }
+    }
+
+    /// Drop the preconditioner: the next solve factors afresh.
+    pub fn forget_preconditioner(&mut self) {
+        self.pre_age = None;
+    }
+
+    /// Whether the last solve factored the matrix (otherwise it reused an
+    /// older factorization with GMRES).
+    pub fn refactored(&self) -> bool {
+        self.refactored
+    }
+
+    /// Wall seconds the last [`StokesSolver::solve`] spent factoring (0 when
+    /// it reused a factorization).
+    pub fn factor_seconds(&self) -> f64 {
+        self.factor_seconds
+    }
+
+    /// GMRES iterations of the last solve (0 for a direct one).
+    pub fn last_iterations(&self) -> usize {
+        self.last_iterations
+    }
+
+    /// Solves since the preconditioning factorization (`None`: none held).
+    pub fn preconditioner_age(&self) -> Option<u64> {
+        self.pre_age
+    }
+
+    /// The unknown vector of the last solve (velocity, rigid, pressure).
+    pub fn solution(&self) -> &[f64] {
+        &self.sol[..self.n_unknowns]
+    }
+
+    /// The unknown vector of the solve before the last, if there was one.
+    pub fn previous_solution(&self) -> Option<&[f64]> {
+        (self.n_sols >= 2).then_some(&self.sol_prev[..])
+    }
+
+    /// Factor the assembled matrix and keep it as the preconditioner, as if
+    /// it had been factored `age` solves ago (restoring a checkpoint).
+    pub fn adopt_preconditioner(&mut self, age: u64) -> Result<()> {
+        self.factor()?;
+        if self.factored_with != Some(LinearSolver::Ldlt) {
+            return Err(StokesError::Factor(
+                "the preconditioner's LDL^T failed".into(),
+            ));
+        }
+        self.pre_age = Some(age);
+        Ok(())
+    }
+
+    /// Take `x` as the solution of the assembled system (a checkpoint's
+    /// last solve; `previous` the one before), with the residual and
+    /// iteration count it had, and post-process it.
+    pub fn accept_solution(
+        &mut self,
+        x: &[f64],
+        previous: Option<&[f64]>,
+        residual: f64,
+        iterations: usize,
+    ) -> Result<()> {
+        let n = self.n_unknowns;
+        for (name, v) in [("solution", Some(x)), ("previous solution", previous)] {
+            if let Some(v) = v
+                && v.len() != n
+            {
+                return Err(StokesError::Length {
+                    name,
+                    got: v.len(),
+                    want: n,
+                });
+            }
+        }
+        self.sol[..n].copy_from_slice(x);
+        self.n_sols = 1;
+        if let Some(p) = previous {
+            self.sol_prev.copy_from_slice(p);
+            self.n_sols = 2;
+        }
+        self.factor_seconds = 0.0;
+        self.last_residual = residual;
+        self.last_iterations = iterations;
         self.postprocess();
         Ok(())
     }
@@ -1001,7 +1339,7 @@ impl StokesSolver {
         let nbp = k * k;
         let nq2 = self.nq * self.nq;
         let nfull = self.nfull;
-        let stride = nfull * nfull + nfull;
+        let dl = data_len(k, self.nq);
         let mut loads = ObjectLoads::default();
         let mut ue = [0.0; 2 * MAX_NB];
         let mut pe = [0.0; MAX_NB];
@@ -1009,9 +1347,14 @@ impl StokesSolver {
             let e = et * self.mesh.n_r;
             self.gather_element(e, &mut ue, &mut pe);
             let lever = &self.rigid_lever[et * k1..(et + 1) * k1];
-            let buf = &self.elem[e * stride..(e + 1) * stride];
-            let kmat = &buf[..nfull * nfull];
-            let f = &buf[nfull * nfull..];
+            let data = &self.edata[e * dl..(e + 1) * dl];
+            let f = &data[dl - nfull..];
+            // K_e u_e matrix-free (the element matrix may not be formed)
+            let mut xe = [0.0; 3 * MAX_NB];
+            let mut ke = [0.0; 3 * MAX_NB];
+            xe[..2 * nbv].copy_from_slice(&ue[..2 * nbv]);
+            xe[2 * nbv..nfull].copy_from_slice(&pe[..nbp]);
+            apply_kernel(k, nq2, data, &xe[..nfull], &mut ke[..nfull]);
             // Viscous part: the 2E block is K_v = K - beta-part; we compute
             // it directly at the quadrature points instead.
             let geom = &self.geom[e * nq2 * GEOM_STRIDE..(e + 1) * nq2 * GEOM_STRIDE];
@@ -1067,13 +1410,7 @@ impl StokesSolver {
                 let lo = l * k1;
                 for c in 0..2 {
                     let row = 2 * lo + c;
-                    let mut rr = -f[row];
-                    for b in 0..2 * nbv {
-                        rr += kmat[row * nfull + b] * ue[b];
-                    }
-                    for m in 0..nbp {
-                        rr += kmat[row * nfull + 2 * nbv + m] * pe[m];
-                    }
+                    let rr = ke[row] - f[row];
                     let t = [
                         if c == 0 { 1.0 } else { 0.0 },
                         if c == 1 { 1.0 } else { 0.0 },
@@ -1188,21 +1525,24 @@ fn sym(g: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
     [[g[0][0], o], [o, g[1][1]]]
 }
 
-/// Element kernel: full local matrix (row-major, `nfull x nfull`) and rhs
-/// into `buf`. Local DOFs: velocity `2 l + c`, then pressure `2 nbv + m`.
-///
-/// With `g = (g_x, g_y)` the physical gradients of the velocity basis at a
-/// point and `D` the (weighted) viscosity in engineering-strain form, the
-/// strain rows are `B(l, x) = (g_x, 0, g_y)` and `B(l, y) = (0, g_y, g_x)`,
-/// so every velocity block is a sum of `g_a(l) C_ab g_b(m)` terms: one GEMM
-/// `L R^T` with `L = [G_x | G_y]` (`nbv x 2 nq2`) and `R` the three blocks
-/// `xx`, `yx`, `yy` stacked (`3 nbv x 2 nq2`), half the flops of
-/// `B^T (D B)` with the zeros of `B` stored. `K_xy = K_yx^T`, and `K_xx`,
-/// `K_yy` are copied from their lower triangles, so the local matrix is
-/// exactly symmetric. The pressure coupling `-int psi_m g_c(l)` is the GEMM
-/// `P G_c^T`.
+/// Length of an element's prepared data: `L = [G_x | G_y]`
+/// (`nbv x 2 nq2`), the weighted viscosity `D` (6 per point), `P = -w psi`
+/// (`nbp x nq2`) and the right-hand side (`nfull`, last).
+fn data_len(k: usize, nq: usize) -> usize {
+    let (nbv, nbp, nq2) = ((k + 1) * (k + 1), k * k, nq * nq);
+    nbv * 2 * nq2 + nbp * nq2 + 6 * nq2 + 2 * nbv + nbp
+}
+
+/// First stage of the element kernel: at every point the physical
+/// gradients of the velocity basis (`L = [G_x | G_y]`), the weighted
+/// viscosity `D = w (diag(2, 2, 1) + beta C)` in engineering-strain form
+/// (`d00, d01, d02, d11, d12, d22`), `P = -w psi`, and the element
+/// right-hand side `-int sigma_f : grad v + int f . v` (local order
+/// velocity `2 l + c`, then pressure). Both the element matrix
+/// ([`matrix_kernel`]) and the matrix-free operator ([`apply_kernel`]) are
+/// built from it.
 #[allow(clippy::too_many_arguments)]
-fn element_kernel(
+fn prepare_kernel(
     k: usize,
     tv: &Tabulation,
     tp: &Tabulation,
@@ -1211,27 +1551,18 @@ fn element_kernel(
     s: Option<&[f64]>,
     sigma: Option<&[f64]>,
     body: Option<&[f64]>,
-    buf: &mut [f64],
-    scratch: &mut [f64],
+    data: &mut [f64],
 ) {
     let nbv = (k + 1) * (k + 1);
     let nbp = k * k;
-    let nv = 2 * nbv;
-    let nfull = nv + nbp;
     let nq2 = tv.nq * tv.nq;
-    let (kmat, f) = buf.split_at_mut(nfull * nfull);
+    let (lm, rest) = data.split_at_mut(nbv * 2 * nq2);
+    let (dq, rest) = rest.split_at_mut(6 * nq2);
+    let (pm, f) = rest.split_at_mut(nbp * nq2);
     f.fill(0.0);
-    let ncol = 2 * nq2;
-    let (lm, rest) = scratch.split_at_mut(nbv * ncol);
-    let (rm, rest) = rest.split_at_mut(3 * nbv * ncol);
-    let (pm, rest) = rest.split_at_mut(nbp * nq2);
-    let (kv, rest) = rest.split_at_mut(nbv * 3 * nbv);
-    let bp = &mut rest[..nbp * nv];
-    let r3 = 3 * nbv;
     for q in 0..nq2 {
         let g = &geom[q * GEOM_STRIDE..(q + 1) * GEOM_STRIDE];
         let w = g[6];
-        // D = w (diag(2, 2, 1) + beta C) in engineering-strain form.
         let mut d = [[2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 1.0]];
         if let Some(s) = s {
             let s = &s[q * 5..q * 5 + 5];
@@ -1247,34 +1578,16 @@ fn element_kernel(
                 d[a][b] *= w;
             }
         }
-        // Point q's columns: G_x in lm[q nbv..], G_y in lm[(nq2 + q) nbv..],
-        // and the three R blocks likewise (slices, so the loops vectorize).
+        dq[6 * q..6 * q + 6]
+            .copy_from_slice(&[d[0][0], d[0][1], d[0][2], d[1][1], d[1][2], d[2][2]]);
         let (lo, hi) = lm.split_at_mut(nq2 * nbv);
         let lx = &mut lo[q * nbv..(q + 1) * nbv];
         let ly = &mut hi[q * nbv..(q + 1) * nbv];
-        let (lo, hi) = rm.split_at_mut(nq2 * r3);
-        let rx = &mut lo[q * r3..(q + 1) * r3];
-        let ry = &mut hi[q * r3..(q + 1) * r3];
-        let (rx0, rx12) = rx.split_at_mut(nbv);
-        let (rx1, rx2) = rx12.split_at_mut(nbv);
-        let (ry0, ry12) = ry.split_at_mut(nbv);
-        let (ry1, ry2) = ry12.split_at_mut(nbv);
         let dxi = &tv.dxi[q * nbv..(q + 1) * nbv];
         let deta = &tv.deta[q * nbv..(q + 1) * nbv];
         for l in 0..nbv {
-            let x = g[2] * dxi[l] + g[4] * deta[l];
-            let y = g[3] * dxi[l] + g[5] * deta[l];
-            lx[l] = x;
-            ly[l] = y;
-            // xx: g_x (D00 x + D02 y) + g_y (D20 x + D22 y)
-            rx0[l] = d[0][0] * x + d[0][2] * y;
-            ry0[l] = d[2][0] * x + d[2][2] * y;
-            // yx (row y, column x): g_x (D20 x + D22 y) + g_y (D10 x + D12 y)
-            rx1[l] = d[2][0] * x + d[2][2] * y;
-            ry1[l] = d[1][0] * x + d[1][2] * y;
-            // yy: g_x (D21 y + D22 x) + g_y (D11 y + D12 x)
-            rx2[l] = d[2][1] * y + d[2][2] * x;
-            ry2[l] = d[1][1] * y + d[1][2] * x;
+            lx[l] = g[2] * dxi[l] + g[4] * deta[l];
+            ly[l] = g[3] * dxi[l] + g[5] * deta[l];
         }
         for (pq, &v) in pm[q * nbp..(q + 1) * nbp]
             .iter_mut()
@@ -1300,15 +1613,68 @@ fn element_kernel(
             }
         }
     }
+}
+
+/// Second stage: the full local matrix (row-major, `nfull x nfull`) and
+/// rhs into `buf` from the prepared `data`.
+///
+/// The strain rows are `B(l, x) = (g_x, 0, g_y)` and `B(l, y) = (0, g_y,
+/// g_x)`, so every velocity block is a sum of `g_a(l) C_ab g_b(m)` terms:
+/// one GEMM `L R^T` with `L = [G_x | G_y]` (`nbv x 2 nq2`) and `R` the three
+/// blocks `xx`, `yx`, `yy` stacked (`3 nbv x 2 nq2`), half the flops of
+/// `B^T (D B)` with the zeros of `B` stored. `K_xy = K_yx^T`, and `K_xx`,
+/// `K_yy` are copied from their lower triangles, so the local matrix is
+/// exactly symmetric. The pressure coupling `-int psi_m g_c(l)` is the GEMM
+/// `P G_c^T`.
+fn matrix_kernel(k: usize, nq2: usize, data: &[f64], buf: &mut [f64], scratch: &mut [f64]) {
+    let nbv = (k + 1) * (k + 1);
+    let nbp = k * k;
+    let nv = 2 * nbv;
+    let nfull = nv + nbp;
+    let ncol = 2 * nq2;
+    let r3 = 3 * nbv;
+    let (lm, rest) = data.split_at(nbv * ncol);
+    let (dq, rest) = rest.split_at(6 * nq2);
+    let pm = &rest[..nbp * nq2];
+    let (kmat, f) = buf.split_at_mut(nfull * nfull);
+    f.copy_from_slice(&data[data.len() - nfull..]);
+    let (rm, rest) = scratch.split_at_mut(r3 * ncol);
+    let (kv, rest) = rest.split_at_mut(nbv * r3);
+    let bp = &mut rest[..nbp * nv];
+    for q in 0..nq2 {
+        let d = &dq[6 * q..6 * q + 6];
+        let (d00, d01, d02, d11, d12, d22) = (d[0], d[1], d[2], d[3], d[4], d[5]);
+        let lx = &lm[q * nbv..(q + 1) * nbv];
+        let ly = &lm[(nq2 + q) * nbv..(nq2 + q + 1) * nbv];
+        let (lo, hi) = rm.split_at_mut(nq2 * r3);
+        let rx = &mut lo[q * r3..(q + 1) * r3];
+        let ry = &mut hi[q * r3..(q + 1) * r3];
+        let (rx0, rx12) = rx.split_at_mut(nbv);
+        let (rx1, rx2) = rx12.split_at_mut(nbv);
+        let (ry0, ry12) = ry.split_at_mut(nbv);
+        let (ry1, ry2) = ry12.split_at_mut(nbv);
+        for l in 0..nbv {
+            let (x, y) = (lx[l], ly[l]);
+            // xx: g_x (D00 x + D02 y) + g_y (D20 x + D22 y)
+            rx0[l] = d00 * x + d02 * y;
+            ry0[l] = d02 * x + d22 * y;
+            // yx (row y, column x): g_x (D20 x + D22 y) + g_y (D10 x + D12 y)
+            rx1[l] = d02 * x + d22 * y;
+            ry1[l] = d01 * x + d12 * y;
+            // yy: g_x (D21 y + D22 x) + g_y (D11 y + D12 x)
+            rx2[l] = d12 * y + d22 * x;
+            ry2[l] = d11 * y + d12 * x;
+        }
+    }
     {
-        let lhs = MatRef::from_column_major_slice(&*lm, nbv, ncol);
+        let lhs = MatRef::from_column_major_slice(lm, nbv, ncol);
         let rhs = MatRef::from_column_major_slice(&*rm, r3, ncol);
         let dst = MatMut::from_column_major_slice_mut(kv, nbv, r3);
         matmul(dst, Accum::Replace, lhs, rhs.transpose(), 1.0, Par::Seq);
     }
     {
-        let p = MatRef::from_column_major_slice(&*pm, nbp, nq2);
-        let l = MatRef::from_column_major_slice(&*lm, nbv, ncol);
+        let p = MatRef::from_column_major_slice(pm, nbp, nq2);
+        let l = MatRef::from_column_major_slice(lm, nbv, ncol);
         let (bx, by) = bp.split_at_mut(nbp * nbv);
         matmul(
             MatMut::from_column_major_slice_mut(bx, nbp, nbv),
@@ -1357,20 +1723,193 @@ fn element_kernel(
     }
 }
 
-/// Relative residual above which a solve is refined (see `solve_refined`).
-const REFINE_ABOVE: f64 = 1e-12;
+/// The matrix-free element operator: `y = K_e x` (full local layout) from
+/// the prepared `data`, without forming `K_e`: the velocity gradient and
+/// pressure at every point, the stress `D E - p I`, and their integrals
+/// against the test functions (about 170 multiply-adds per point at k = 3,
+/// against 1,500 for the element matrix).
+fn apply_kernel(k: usize, nq2: usize, data: &[f64], x: &[f64], y: &mut [f64]) {
+    let nbv = (k + 1) * (k + 1);
+    let nbp = k * k;
+    let nv = 2 * nbv;
+    let (lm, rest) = data.split_at(nbv * 2 * nq2);
+    let (dq, rest) = rest.split_at(6 * nq2);
+    let pm = &rest[..nbp * nq2];
+    let (yv, yp) = y.split_at_mut(nv);
+    let yp = &mut yp[..nbp];
+    yv.fill(0.0);
+    yp.fill(0.0);
+    let (xv, xp) = x.split_at(nv);
+    let xp = &xp[..nbp];
+    for q in 0..nq2 {
+        let lx = &lm[q * nbv..(q + 1) * nbv];
+        let ly = &lm[(nq2 + q) * nbv..(nq2 + q + 1) * nbv];
+        let (mut uxx, mut uxy, mut uyx, mut uyy) = (0.0, 0.0, 0.0, 0.0);
+        for ((u, &a), &b) in xv.chunks_exact(2).zip(lx).zip(ly) {
+            uxx += a * u[0];
+            uxy += b * u[0];
+            uyx += a * u[1];
+            uyy += b * u[1];
+        }
+        let pq = &pm[q * nbp..(q + 1) * nbp];
+        let mut wp = 0.0; // -w p
+        for (&c, &pv) in pq.iter().zip(xp) {
+            wp += c * pv;
+        }
+        let d = &dq[6 * q..6 * q + 6];
+        let e2 = uxy + uyx;
+        let s0 = d[0] * uxx + d[1] * uyy + d[2] * e2 + wp;
+        let s1 = d[1] * uxx + d[3] * uyy + d[4] * e2 + wp;
+        let s2 = d[2] * uxx + d[4] * uyy + d[5] * e2;
+        for ((o, &a), &b) in yv.chunks_exact_mut(2).zip(lx).zip(ly) {
+            o[0] += a * s0 + b * s2;
+            o[1] += b * s1 + a * s2;
+        }
+        let div = uxx + uyy;
+        for (o, &c) in yp.iter_mut().zip(pq) {
+            *o += c * div;
+        }
+    }
+}
 
-/// Scratch length per kernel invocation.
+/// Scratch length per matrix-kernel invocation.
 fn kernel_scratch_len(k: usize, nq: usize) -> usize {
     let nbv = (k + 1) * (k + 1);
     let nbp = k * k;
     let nq2 = nq * nq;
-    nbv * 2 * nq2 + 3 * nbv * 2 * nq2 + nbp * nq2 + 3 * nbv * nbv + 2 * nbp * nbv
+    3 * nbv * 2 * nq2 + 3 * nbv * nbv + 2 * nbp * nbv
 }
 
 /// Elements are processed in this many contiguous groups, each with its own
 /// scratch (results do not depend on the grouping).
 const N_GROUPS: usize = 8;
+
+/// The Stokes operator applied element by element from the prepared data
+/// (no matrix): gather each element's local vector (unknowns; object nodes
+/// from the rigid DOFs; walls and the pinned pressure as zero or as their
+/// lift), [`apply_kernel`] in parallel into per-element buffers, then a
+/// sequential scatter (rigid rows: `T^T`), so the result does not depend on
+/// the threads.
+struct MatrixFree<'a> {
+    k: usize,
+    nq2: usize,
+    nfull: usize,
+    dl: usize,
+    per_group: usize,
+    edata: &'a [f64],
+    fmap: &'a [Full],
+    lever: &'a [[f64; 2]],
+    ro: usize,
+    prescribed: [Option<f64>; 3],
+}
+
+impl MatrixFree<'_> {
+    /// Per-element `y_e = K_e x_e (- f_e)` into `ybuf`: with `lift`, x_e
+    /// holds the wall values and prescribed rigid values (zero elsewhere)
+    /// and `y_e = f_e - K_e x_e`; without, x_e holds `v` (prescribed rigid
+    /// DOFs zero) and `y_e = K_e x_e`.
+    fn elements(&self, v: &[f64], lift: Option<&[f64]>, ybuf: &mut [f64]) {
+        let (nfull, dl, pg) = (self.nfull, self.dl, self.per_group);
+        let rig: [f64; 3] = match lift {
+            Some(_) => std::array::from_fn(|r| self.prescribed[r].unwrap_or(0.0)),
+            None => std::array::from_fn(|r| {
+                if self.prescribed[r].is_some() {
+                    0.0
+                } else {
+                    v[self.ro + r]
+                }
+            }),
+        };
+        ybuf.par_chunks_mut(nfull * pg)
+            .enumerate()
+            .for_each(|(gi, ys)| {
+                let mut xe = [0.0; 3 * MAX_NB];
+                for (el, ye) in ys.chunks_mut(nfull).enumerate() {
+                    let e = gi * pg + el;
+                    let fm = &self.fmap[e * nfull..(e + 1) * nfull];
+                    for (xi, t) in xe.iter_mut().zip(fm) {
+                        *xi = match (*t, lift) {
+                            (Full::Unknown(g), None) => v[g as usize],
+                            (Full::Wall(w), Some(wall)) => wall[w as usize],
+                            (Full::Rigid(j, c), _) => {
+                                let c = c as usize;
+                                rig[c] + self.lever[j as usize][c] * rig[2]
+                            }
+                            _ => 0.0,
+                        };
+                    }
+                    let data = &self.edata[e * dl..(e + 1) * dl];
+                    apply_kernel(self.k, self.nq2, data, &xe[..nfull], ye);
+                    if lift.is_some() {
+                        let f = &data[dl - nfull..];
+                        for (y, &fv) in ye.iter_mut().zip(f) {
+                            *y = fv - *y;
+                        }
+                    }
+                }
+            });
+    }
+
+    /// Sequential scatter of the per-element vectors into `out` (zeroed
+    /// first).
+    fn scatter(&self, ybuf: &[f64], out: &mut [f64]) {
+        out.fill(0.0);
+        for (ye, fm) in ybuf.chunks(self.nfull).zip(self.fmap.chunks(self.nfull)) {
+            for (&y, t) in ye.iter().zip(fm) {
+                match *t {
+                    Full::Unknown(g) => out[g as usize] += y,
+                    Full::Rigid(j, c) => {
+                        let c = c as usize;
+                        out[self.ro + c] += y;
+                        out[self.ro + 2] += self.lever[j as usize][c] * y;
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
+
+    /// `out = A v` with the prescribed rigid rows and columns of the
+    /// identity (as the assembled matrix has them).
+    fn apply(&self, v: &[f64], ybuf: &mut [f64], out: &mut [f64]) {
+        self.elements(v, None, ybuf);
+        self.scatter(ybuf, out);
+        for r in 0..3 {
+            if self.prescribed[r].is_some() {
+                out[self.ro + r] = v[self.ro + r];
+            }
+        }
+    }
+
+    /// The right-hand side with the walls and prescribed rigid values lifted
+    /// (as the assembled one has it).
+    fn rhs(&self, wall: &[f64], ybuf: &mut [f64], b: &mut [f64]) {
+        self.elements(&[], Some(wall), ybuf);
+        self.scatter(ybuf, b);
+        for r in 0..3 {
+            if let Some(v) = self.prescribed[r] {
+                b[self.ro + r] = v;
+            }
+        }
+    }
+}
+
+/// Relative residual above which a solve is refined (see `solve_refined`).
+const REFINE_ABOVE: f64 = 1e-12;
+
+/// `out = A v` for the exactly symmetric `A` stored with both triangles in
+/// CSC: `A v = A^T v`, one dot product per column (no scattered writes).
+/// One thread: split over rayon it was slower (measured, 2 cores).
+fn sym_matvec(cp: &[usize], ri: &[usize], vals: &[f64], v: &[f64], out: &mut [f64]) {
+    for (c, oc) in out.iter_mut().enumerate() {
+        let (p0, p1) = (cp[c], cp[c + 1]);
+        let mut acc = 0.0;
+        for (&r, &a) in ri[p0..p1].iter().zip(&vals[p0..p1]) {
+            acc += a * v[r];
+        }
+        *oc = acc;
+    }
+}
 
 /// Reduce a ring-0 element's full system to the layout of its targets:
 /// object velocity DOFs (local nodes with `i = 0`) replaced by the rigid
