@@ -59,7 +59,7 @@ pub fn bench_step(scenario: &Scenario, warmup: u64, steps: u64) -> Result<StepBe
         let d_t = params_at(&sim.scenario, t + dt).d_t;
         sim.stepper
             .advance(&p, d_t)
-            .map_err(|source| SimError::Step { t, step, source })
+            .map_err(|error| SimError::Step { t, step, error })
     };
     for _ in 0..warmup {
         advance(&mut sim)?;
@@ -85,10 +85,10 @@ pub fn bench_step(scenario: &Scenario, warmup: u64, steps: u64) -> Result<StepBe
     let flow = sim
         .stepper
         .solve_flow(&params_at(&sim.scenario, sim.stepper.state.t))
-        .map_err(|source| SimError::Step {
+        .map_err(|error| SimError::Step {
             t: sim.stepper.state.t,
             step: sim.stepper.state.step,
-            source,
+            error,
         })?;
     let reps = 20;
     let start = Instant::now();
@@ -149,11 +149,11 @@ pub fn stability_trial(scenario: &Scenario, dt: f64, t_end: f64) -> Result<Trial
             | Err(StepError::Closure(_))
             | Err(StepError::Operator(_))
             | Err(StepError::Stokes(_)) => return Ok(Trial::Unstable),
-            Err(source) => {
+            Err(error) => {
                 return Err(SimError::Step {
                     t,
                     step: sim.stepper.state.step,
-                    source,
+                    error,
                 });
             }
         }

@@ -34,14 +34,15 @@ pub enum SimError {
     Setup(String),
     /// A step failed (guard tripped): the recording is closed and readable
     /// up to this point.
-    #[error("at t = {t:.4} (step {step}): {source}")]
+    #[error("at t = {t:.4} (step {step}): {error}")]
     Step {
         /// Time of the failed step.
         t: f64,
         /// Step index.
         step: u64,
-        /// What failed.
-        source: StepError,
+        /// What failed (in the message, not also chained as the source, so
+        /// it is printed once).
+        error: StepError,
     },
     /// A writer failed.
     #[error("writing output: {0}")]
@@ -412,7 +413,7 @@ impl Simulation {
             let flow = self
                 .stepper
                 .solve_flow(&p)
-                .map_err(|source| SimError::Step { t, step, source })?;
+                .map_err(|error| SimError::Step { t, step, error })?;
             if step.is_multiple_of(self.frame_every) {
                 let frame = self.frame();
                 let wall_now = start.elapsed().as_secs_f64();
@@ -472,7 +473,7 @@ impl Simulation {
             let d_t_next = params_at(&self.scenario, t + dt).d_t;
             self.stepper
                 .advance(&p, d_t_next)
-                .map_err(|source| SimError::Step { t, step, source })?;
+                .map_err(|error| SimError::Step { t, step, error })?;
             steps += 1;
             progress(&Progress {
                 t: self.stepper.state.t,
