@@ -48,7 +48,8 @@ enum Command {
     /// report). With no SCENARIO, runs the embedded default scenario.
     Run(run::RunArgs),
     /// Simulate a scenario into run.mcap (the solver stage), with a progress
-    /// bar; Ctrl-C writes a checkpoint, closes the file and exits with 130.
+    /// bar; Ctrl-C or SIGTERM writes a checkpoint, closes the file and exits
+    /// with 130.
     Sim(sim::SimArgs),
     /// Find and follow the +-1/2 defects and m_o in a recording; writes the
     /// object, defects, tracks and events tables (Parquet).

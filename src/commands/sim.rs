@@ -1,5 +1,6 @@
 //! `activenem sim`: simulate a scenario into `run.mcap`, with a progress
-//! bar, Ctrl-C handling (checkpoint, closed file, exit 130) and resume.
+//! bar, Ctrl-C and SIGTERM handling (checkpoint, closed file, exit 130) and
+//! resume.
 
 use super::{DEFAULT_SCENARIO, ScenarioArgs};
 use activenem_schemas::SCHEMA_VERSION;
@@ -157,7 +158,7 @@ pub fn load_scenario(
     })
 }
 
-/// Exit code for an ending: 0, or 130 after Ctrl-C.
+/// Exit code for an ending: 0, or 130 after Ctrl-C or SIGTERM.
 pub fn exit_code(ending: Ending) -> ExitCode {
     match ending {
         Ending::Interrupted => ExitCode::from(130),

@@ -342,3 +342,97 @@ fn aligned_prints_the_force_curve_r_eq_and_its_stability_and_plots_it() {
         assert!(text.contains(flag), "aligned --help lacks {flag}");
     }
 }
+
+/// SIGTERM (what `scancel` and most batch systems send) stops `sim` like
+/// Ctrl-C: a checkpoint, a closed recording, exit 130; `--resume` then
+/// continues bit for bit: every frame and object state equals those of an
+/// uninterrupted run to the same end time.
+#[test]
+fn sim_stops_on_sigterm_with_a_checkpoint_and_resumes_bit_for_bit() {
+    use std::time::{Duration, Instant};
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = scenarios().join("circle_fixed_point_smoke.toml");
+    let dir = tmp.path().join("cut");
+    let mut child = Command::new(bin())
+        .args([
+            "sim",
+            scene.to_str().unwrap(),
+            "--set",
+            "run.t_end=100000",
+            "-o",
+            dir.to_str().unwrap(),
+        ])
+        .current_dir(tmp.path())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    let partial = dir.join("run.mcap.partial");
+    while !partial.exists() || std::fs::metadata(&partial).unwrap().len() < 100_000 {
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "the run did not start"
+        );
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended by itself"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let killed = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    assert!(!partial.exists());
+    let cut = Recording::open(&dir.join("run.mcap")).unwrap();
+    let ck = cut
+        .last_checkpoint
+        .clone()
+        .expect("a checkpoint at the stop");
+    let t_end = format!("run.t_end={}", ck.t + 1.0);
+    // resume to ck.t + 1, and run the same uninterrupted
+    let o = activenem(
+        &[
+            "sim",
+            "--resume",
+            dir.join("run.mcap").to_str().unwrap(),
+            "--set",
+            &t_end,
+            "-o",
+            tmp.path().join("resumed").to_str().unwrap(),
+        ],
+        tmp.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = activenem(
+        &[
+            "sim",
+            scene.to_str().unwrap(),
+            "--set",
+            &t_end,
+            "-o",
+            tmp.path().join("whole").to_str().unwrap(),
+        ],
+        tmp.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let a = Recording::open(&tmp.path().join("resumed/run.mcap")).unwrap();
+    let b = Recording::open(&tmp.path().join("whole/run.mcap")).unwrap();
+    let fa: Vec<_> = a.frames().map(|f| f.unwrap()).collect();
+    let fb: Vec<_> = b.frames().map(|f| f.unwrap()).collect();
+    assert!(
+        fa.len() > 2 && fa.len() == fb.len(),
+        "{} frames against {}",
+        fa.len(),
+        fb.len()
+    );
+    assert_eq!(fa, fb, "frames of the resumed run differ");
+    assert_eq!(
+        a.objects, b.objects,
+        "object states of the resumed run differ"
+    );
+}

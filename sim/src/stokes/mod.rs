@@ -1839,9 +1839,14 @@ impl MatrixFree<'_> {
                         };
                     }
                     let data = &self.edata[e * dl..(e + 1) * dl];
+                    let f = &data[dl - nfull..];
+                    if lift.is_some() && xe[..nfull].iter().all(|&v| v == 0.0) {
+                        // nothing to lift (no-slip walls, free object)
+                        ye.copy_from_slice(f);
+                        continue;
+                    }
                     apply_kernel(self.k, self.nq2, data, &xe[..nfull], ye);
                     if lift.is_some() {
-                        let f = &data[dl - nfull..];
                         for (y, &fv) in ye.iter_mut().zip(f) {
                             *y = fv - *y;
                         }
