@@ -341,6 +341,11 @@ fn other_ranges_and_types() {
         &["initial.lam1 = 0.6", "[0, 0.5]"],
     );
     rejects(
+        "[initial]\nnoise = 2\n",
+        &[],
+        &["initial.noise = 2", "[0, 1]"],
+    );
+    rejects(
         "[initial]\nstate = \"spiral\"\n",
         &[],
         &["initial.state", "spiral"],

@@ -171,3 +171,35 @@ fn off_centre_radial_start_moves_the_free_object() {
     assert!(s.state.x_o[1].abs() < 1e-12, "{:?}", s.state.x_o);
     assert!(last.unwrap().u[0].abs() > 1e-6, "the object should move");
 }
+
+/// `initial.noise`: zero leaves the pattern bit for bit; otherwise the
+/// director angle moves by at most the amplitude (here 0.01 rad on a
+/// uniform director at angle 0.3), and not everywhere by the same amount.
+#[test]
+fn initial_noise_perturbs_the_angle_by_at_most_its_amplitude() {
+    use activenem_sim::nematic::initial_d_perturbed;
+    let mesh = Mesh::new(Container::Circle { r: 2.0 }, 1.0, 3, 16, 3, 1.5).unwrap();
+    let x_o = [0.5, 0.0];
+    let (x, y) = mesh.node_positions(x_o);
+    let n = x.len();
+    let field = InitialField::Uniform(0.3);
+    let (mut a11, mut a12) = (vec![0.0; n], vec![0.0; n]);
+    initial_d(field, 0.2, &x, &y, x_o, 1.0, &mut a11, &mut a12);
+    let (mut b11, mut b12) = (vec![0.0; n], vec![0.0; n]);
+    initial_d_perturbed(field, 0.2, 0.0, 7, &x, &y, x_o, 1.0, &mut b11, &mut b12);
+    assert_eq!((&a11, &a12), (&b11, &b12));
+    initial_d_perturbed(field, 0.2, 0.01, 7, &x, &y, x_o, 1.0, &mut b11, &mut b12);
+    let angles: Vec<f64> = (0..n)
+        .map(|i| 0.5 * b12[i].atan2(b11[i] - 0.5) - 0.3)
+        .collect();
+    let max = angles.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let min = angles.iter().fold(f64::INFINITY, |m, v| m.min(v.abs()));
+    println!("angle perturbation in [{min:.2e}, {max:.2e}]");
+    assert!(max <= 0.01 + 1e-12 && max > 1e-3, "max {max}");
+    assert!(max - min > 1e-3, "not a uniform rotation");
+    // lam1 is untouched
+    for i in 0..n {
+        let l = 0.5 - (b11[i] - 0.5).hypot(b12[i]);
+        assert!((l - 0.2).abs() < 1e-12);
+    }
+}

@@ -367,19 +367,34 @@ fn ldlt_and_lu_agree() {
 /// The factorization of a nearby matrix (the object 0.02 away, S 1%
 /// different) preconditions GMRES to the direct solution: a few
 /// iterations, residual below the tolerance 1e-13, the unknowns within
-/// 1e-11 of a fresh direct solve (relative to their largest). With one
-/// iteration allowed GMRES cannot converge and the solver factors afresh,
-/// matching the direct solve bit for bit.
+/// 1e-11 of a fresh direct solve (relative to their largest) and each part
+/// of the loads within 1e-11 of the active part's size (measured 7e-15 and
+/// 2e-13), for a free object and for a held one (prescribed rigid
+/// motion, rotating wall: the lifted right-hand side). With one iteration
+/// allowed GMRES cannot converge and the solver factors afresh, matching
+/// the direct solve bit for bit.
 #[test]
 fn a_reused_factorization_preconditions_gmres_to_the_direct_solution() {
     use activenem_sim::stokes::{Reuse, sample_forcing};
-    let mk = |x: [f64; 2]| {
+    let mk = |x: [f64; 2], held: bool| {
         let mesh = Mesh::new(Container::PAPER_CIRCLE, 1.0, 3, 24, 4, 2.0).unwrap();
-        StokesSolver::new(mesh, None, x).unwrap()
+        let mut s = StokesSolver::new(mesh, None, x).unwrap();
+        if held {
+            // prescribed rigid motion and a rotating wall: both lifted
+            s.set_rigid([
+                RigidDof::Prescribed(0.01),
+                RigidDof::Prescribed(-0.02),
+                RigidDof::Prescribed(0.05),
+            ]);
+            s.set_wall_velocity(WallVelocity::Rotation(0.3)).unwrap();
+        }
+        s
     };
     let (x0, x1) = ([0.5, 0.2], [0.52, 0.21]);
-    for (max_iterations, expect_reuse) in [(10, true), (1, false)] {
-        let mut s = mk(x0);
+    for (held, max_iterations, expect_reuse) in
+        [(false, 10, true), (false, 1, false), (true, 10, true)]
+    {
+        let mut s = mk(x0, held);
         s.set_reuse(Some(Reuse {
             max_iterations,
             ..Reuse::default()
@@ -405,7 +420,7 @@ fn a_reused_factorization_preconditions_gmres_to_the_direct_solution() {
         };
         s.assemble(&forcing).unwrap();
         s.solve().unwrap();
-        let mut d = mk(x1);
+        let mut d = mk(x1, held);
         d.assemble_and_solve(&forcing).unwrap();
         let (x, xd) = (s.solution(), d.solution());
         let big = xd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
@@ -414,8 +429,22 @@ fn a_reused_factorization_preconditions_gmres_to_the_direct_solution() {
             .zip(xd)
             .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
             / big;
+        // each part of the loads (a free object's total is zero)
+        let (ls, ld) = (s.loads(), d.loads());
+        let mut fdiff = 0.0f64;
+        for (a, b) in [
+            (ls.pressure, ld.pressure),
+            (ls.viscous, ld.viscous),
+            (ls.active, ld.active),
+            (ls.total(), ld.total()),
+        ] {
+            let scale = ld.active.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for r in 0..3 {
+                fdiff = fdiff.max((a[r] - b[r]).abs() / scale);
+            }
+        }
         println!(
-            "max_iterations {max_iterations}: refactored {}, {} iterations, residual {:.2e}, diff {diff:.2e}",
+            "held {held}, max_iterations {max_iterations}: refactored {}, {} iterations, residual {:.2e}, diff {diff:.2e}, loads diff {fdiff:.2e}",
             s.refactored(),
             s.last_iterations(),
             s.relative_residual()
@@ -429,6 +458,7 @@ fn a_reused_factorization_preconditions_gmres_to_the_direct_solution() {
                 diff < 1e-11,
                 "GMRES differs from the direct solve by {diff:.2e}"
             );
+            assert!(fdiff < 1e-11, "the loads differ by {fdiff:.2e}");
         } else {
             assert!(s.refactored());
             assert_eq!(s.last_iterations(), 0);

@@ -368,8 +368,14 @@ pub struct Initial {
     pub lam1: f64,
     /// Director angle of the uniform state (radians from the x axis).
     pub angle: f64,
-    /// Seed of the random state.
+    /// Seed of the random state and of `noise`.
     pub seed: u64,
+    /// Amplitude (radians, 0..1) of a smooth random perturbation of the
+    /// director angle added to the pattern (the random state's modes from
+    /// `seed`, scaled so it never exceeds this). A uniform director with no
+    /// anchoring is an exact steady state: without a perturbation nothing
+    /// breaks its symmetry but rounding. Default 0.
+    pub noise: f64,
 }
 
 impl Default for Initial {
@@ -379,6 +385,7 @@ impl Default for Initial {
             lam1: 0.499,
             angle: 0.0,
             seed: 1,
+            noise: 0.0,
         }
     }
 }

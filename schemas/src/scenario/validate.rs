@@ -334,6 +334,7 @@ impl Scenario {
         let i = &self.initial;
         check("initial.lam1", i.lam1, &Range::closed(0.0, 0.5))?;
         check("initial.angle", i.angle, &Range::closed(-1e3, 1e3))?;
+        check("initial.noise", i.noise, &Range::closed(0.0, 1.0))?;
 
         let d = &self.discretisation;
         let int_check = |key: &str, v: u32, lo: u32, hi: u32| {

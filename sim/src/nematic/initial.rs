@@ -86,13 +86,49 @@ pub fn initial_d(
     d11: &mut [f64],
     d12: &mut [f64],
 ) {
+    initial_d_perturbed(field, lam1, 0.0, 0, x, y, x_o, a, d11, d12);
+}
+
+#[allow(clippy::too_many_arguments)]
+/// [`initial_d`] with the director angle perturbed by at most `noise`
+/// radians: `noise * sum_j a_j sin(k_j . x + phi_j) / sum_j a_j` with the
+/// modes of [`random_modes`]`(seed)`. `noise = 0` is [`initial_d`] exactly.
+pub fn initial_d_perturbed(
+    field: InitialField,
+    lam1: f64,
+    noise: f64,
+    seed: u64,
+    x: &[f64],
+    y: &[f64],
+    x_o: Vec2,
+    a: f64,
+    d11: &mut [f64],
+    d12: &mut [f64],
+) {
     let modes = match field {
         InitialField::Random(seed) => random_modes(seed),
         _ => Vec::new(),
     };
+    let pert = if noise > 0.0 {
+        random_modes(seed)
+    } else {
+        Vec::new()
+    };
+    let norm: f64 = pert
+        .iter()
+        .map(|m| m[0])
+        .sum::<f64>()
+        .max(f64::MIN_POSITIVE);
     let s = 1.0 - 2.0 * lam1;
     for i in 0..x.len() {
-        let th = director_angle(field, [x[i], y[i]], x_o, a, &modes);
+        let mut th = director_angle(field, [x[i], y[i]], x_o, a, &modes);
+        if noise > 0.0 {
+            let p: f64 = pert
+                .iter()
+                .map(|m| m[0] * (m[1] * x[i] + m[2] * y[i] + m[3]).sin())
+                .sum();
+            th += noise * p / norm;
+        }
         let (s2, c2) = (2.0 * th).sin_cos();
         // D = I/2 + (s/2) (cos 2th, sin 2th; sin 2th, -cos 2th)
         d11[i] = 0.5 + 0.5 * s * c2;

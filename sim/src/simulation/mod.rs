@@ -17,7 +17,7 @@ use crate::geometry::Container;
 use crate::mesh::Mesh;
 use crate::nematic::{
     FlowOutput, InitialField, PreconditionerSource, State, StepError, StepParams, Stepper,
-    StokesMemory, initial_d,
+    StokesMemory, initial_d_perturbed,
 };
 use crate::stokes::RigidDof;
 use activenem_schemas::proto;
@@ -162,9 +162,11 @@ impl Simulation {
             InitialState::MinusHalf => InitialField::MinusHalf,
             InitialState::Random => InitialField::Random(i.seed),
         };
-        initial_d(
+        initial_d_perturbed(
             field,
             i.lam1,
+            i.noise,
+            i.seed,
             &x,
             &y,
             x_o,
