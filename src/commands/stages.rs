@@ -93,8 +93,9 @@ pub struct ResistanceArgs {
     /// Container: circle:R, ellipse:AxB or rounded_square:HrC.
     #[arg(long, default_value = "circle:2")]
     pub container: String,
-    /// Object offset r_o along x (object centre at (-r_o, 0), as in the paper).
-    #[arg(long, default_value_t = 0.855)]
+    /// Object offset r_o >= 0 along x (object centre at (-r_o, 0), as in the
+    /// paper); a negative value gets the range error, not a parse error.
+    #[arg(long, default_value_t = 0.855, allow_negative_numbers = true)]
     pub ro: f64,
     /// Object radius a.
     #[arg(long, default_value_t = 1.0)]

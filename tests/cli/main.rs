@@ -436,3 +436,14 @@ fn sim_stops_on_sigterm_with_a_checkpoint_and_resumes_bit_for_bit() {
         "object states of the resumed run differ"
     );
 }
+
+/// A negative `--ro` reaches the range check (a clear error naming the flag
+/// and the range) rather than clap's "unexpected argument".
+#[test]
+fn resistance_rejects_a_negative_offset_naming_the_flag() {
+    let tmp = tempfile::tempdir().unwrap();
+    let o = activenem(&["resistance", "--ro", "-0.5"], tmp.path());
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(e.contains("--ro -0.5") && e.contains(">= 0"), "{e}");
+}
