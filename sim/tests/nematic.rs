@@ -18,7 +18,7 @@ fn stepper(
     let n = x.len();
     let mut d = vec![0.0; 2 * n];
     let (d11, d12) = d.split_at_mut(n);
-    initial_d(field, lam1, &x, &y, x_o, 1.0, d11, d12);
+    initial_d(field, lam1, 0.0, 0, &x, &y, x_o, 1.0, d11, d12);
     Stepper::new(mesh, x_o, d, dt, rigid, 1e-3).unwrap()
 }
 
@@ -172,23 +172,24 @@ fn off_centre_radial_start_moves_the_free_object() {
     assert!(last.unwrap().u[0].abs() > 1e-6, "the object should move");
 }
 
-/// `initial.noise`: zero leaves the pattern bit for bit; otherwise the
-/// director angle moves by at most the amplitude (here 0.01 rad on a
-/// uniform director at angle 0.3), and not everywhere by the same amount.
+/// `initial.noise`: the director angle moves by at most the amplitude (here
+/// 0.01 rad on a uniform director at angle 0.3), and not everywhere by the
+/// same amount; lam1 is untouched.
 #[test]
 fn initial_noise_perturbs_the_angle_by_at_most_its_amplitude() {
-    use activenem_sim::nematic::initial_d_perturbed;
     let mesh = Mesh::new(Container::Circle { r: 2.0 }, 1.0, 3, 16, 3, 1.5).unwrap();
     let x_o = [0.5, 0.0];
     let (x, y) = mesh.node_positions(x_o);
     let n = x.len();
     let field = InitialField::Uniform(0.3);
     let (mut a11, mut a12) = (vec![0.0; n], vec![0.0; n]);
-    initial_d(field, 0.2, &x, &y, x_o, 1.0, &mut a11, &mut a12);
+    initial_d(field, 0.2, 0.0, 7, &x, &y, x_o, 1.0, &mut a11, &mut a12);
+    assert!(
+        a12.iter().all(|&v| (v - a12[0]).abs() < 1e-15),
+        "noise 0 is uniform"
+    );
     let (mut b11, mut b12) = (vec![0.0; n], vec![0.0; n]);
-    initial_d_perturbed(field, 0.2, 0.0, 7, &x, &y, x_o, 1.0, &mut b11, &mut b12);
-    assert_eq!((&a11, &a12), (&b11, &b12));
-    initial_d_perturbed(field, 0.2, 0.01, 7, &x, &y, x_o, 1.0, &mut b11, &mut b12);
+    initial_d(field, 0.2, 0.01, 7, &x, &y, x_o, 1.0, &mut b11, &mut b12);
     let angles: Vec<f64> = (0..n)
         .map(|i| 0.5 * b12[i].atan2(b11[i] - 0.5) - 0.3)
         .collect();

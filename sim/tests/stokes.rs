@@ -364,6 +364,18 @@ fn ldlt_and_lu_agree() {
     }
 }
 
+/// Assemble and solve with the bench's forcing (`sample_forcing`, beta 0.5).
+fn solve_sampled(s: &mut StokesSolver) {
+    let (sv, sf) = activenem_sim::stokes::sample_forcing(s, 1.0);
+    s.assemble_and_solve(&Forcing {
+        beta: 0.5,
+        s: Some(&sv),
+        sigma_f: Some(&sf),
+        body: None,
+    })
+    .unwrap();
+}
+
 /// The factorization of a nearby matrix (the object 0.02 away, S 1%
 /// different) preconditions GMRES to the direct solution: a few
 /// iterations, residual below the tolerance 1e-13, the unknowns within
@@ -399,14 +411,7 @@ fn a_reused_factorization_preconditions_gmres_to_the_direct_solution() {
             max_iterations,
             ..Reuse::default()
         }));
-        let (sv, sf) = sample_forcing(&s, 1.0);
-        s.assemble_and_solve(&Forcing {
-            beta: 0.5,
-            s: Some(&sv),
-            sigma_f: Some(&sf),
-            body: None,
-        })
-        .unwrap();
+        solve_sampled(&mut s);
         assert!(s.refactored());
         assert_eq!(s.preconditioner_age(), Some(0));
         // move and perturb: assemble, and solve without factoring
@@ -464,5 +469,28 @@ fn a_reused_factorization_preconditions_gmres_to_the_direct_solution() {
             assert_eq!(s.last_iterations(), 0);
             assert_eq!(x, xd, "a fresh factorization is the direct solve");
         }
+    }
+}
+
+/// The LDL^T solve alone reaches a relative residual far below the 1e-12
+/// above which the solver refines (measured 5e-15 to 2e-14 at k = 2..4):
+/// why one refinement step is not taken by default.
+#[test]
+fn the_ldlt_solve_needs_no_refinement() {
+    for (k, nt, nr) in [(2, 64, 8), (3, 24, 4), (4, 24, 4)] {
+        let mesh = Mesh::new(Container::PAPER_CIRCLE, 1.0, k, nt, nr, 2.0).unwrap();
+        let mut s = StokesSolver::new(mesh, None, [0.5, 0.2]).unwrap();
+        s.set_refinement_steps(0);
+        solve_sampled(&mut s);
+        println!(
+            "k = {k}, {nt} x {nr}: residual {:.2e}",
+            s.relative_residual()
+        );
+        assert!(
+            s.relative_residual() < 1e-13,
+            "k = {k}: {:e}",
+            s.relative_residual()
+        );
+        assert_eq!(s.ldlt_fallbacks(), 0);
     }
 }

@@ -75,25 +75,10 @@ pub fn random_modes(seed: u64) -> Vec<[f64; 4]> {
 
 #[allow(clippy::too_many_arguments)]
 /// Nodal `D11`, `D12` of `field` with smaller eigenvalue `lam1` at nodes
-/// `(x, y)`.
+/// `(x, y)`, the director angle perturbed by at most `noise` radians:
+/// `noise * sum_j a_j sin(k_j . x + phi_j) / sum_j a_j` with the modes of
+/// [`random_modes`]`(seed)` (`noise = 0`: the pattern itself, bit for bit).
 pub fn initial_d(
-    field: InitialField,
-    lam1: f64,
-    x: &[f64],
-    y: &[f64],
-    x_o: Vec2,
-    a: f64,
-    d11: &mut [f64],
-    d12: &mut [f64],
-) {
-    initial_d_perturbed(field, lam1, 0.0, 0, x, y, x_o, a, d11, d12);
-}
-
-#[allow(clippy::too_many_arguments)]
-/// [`initial_d`] with the director angle perturbed by at most `noise`
-/// radians: `noise * sum_j a_j sin(k_j . x + phi_j) / sum_j a_j` with the
-/// modes of [`random_modes`]`(seed)`. `noise = 0` is [`initial_d`] exactly.
-pub fn initial_d_perturbed(
     field: InitialField,
     lam1: f64,
     noise: f64,
@@ -106,7 +91,7 @@ pub fn initial_d_perturbed(
     d12: &mut [f64],
 ) {
     let modes = match field {
-        InitialField::Random(seed) => random_modes(seed),
+        InitialField::Random(s) => random_modes(s),
         _ => Vec::new(),
     };
     let pert = if noise > 0.0 {

@@ -42,7 +42,7 @@ mod initial;
 mod operator;
 mod stepper;
 
-pub use initial::{InitialField, director_angle, initial_d, initial_d_perturbed, random_modes};
+pub use initial::{InitialField, director_angle, initial_d, random_modes};
 pub use operator::{DOperator, OperatorError, QuadGeometry};
 pub use stepper::{
     FlowOutput, PreconditionerSource, State, StepError, StepParams, StepTimings, Stepper,

@@ -81,7 +81,6 @@ pub struct DOperator {
     stiff: Vec<f64>,
     /// Fill-reducing order and the permuted lower triangle of `c M + d K`.
     perm: PermutedLower,
-    work2: Vec<f64>,
     elem: Vec<f64>,
     kscratch: Vec<f64>,
     per_group: usize,
@@ -179,7 +178,6 @@ impl DOperator {
             pos,
             mass: vec![0.0; nnz],
             stiff: vec![0.0; nnz],
-            work2: vec![0.0; 2 * n],
             perm,
             elem: vec![0.0; n_el * 2 * nb * nb],
             kscratch: vec![0.0; D_GROUPS * d_scratch_len(nb, nq * nq)],
@@ -302,20 +300,6 @@ impl DOperator {
         Ok(())
     }
 
-    /// `y += alpha M x` (M symmetric, upper triangle stored).
-    pub fn mass_mul_add(&self, alpha: f64, x: &[f64], y: &mut [f64]) {
-        for j in 0..self.n {
-            for p in self.col_ptr[j]..self.col_ptr[j + 1] {
-                let i = self.row_idx[p];
-                let a = alpha * self.mass[p];
-                y[i] += a * x[j];
-                if i != j {
-                    y[j] += a * x[i];
-                }
-            }
-        }
-    }
-
     /// `y += M x` for the two components `x = [x0 | x1]`, `y = [y0 | y1]`
     /// (each of length n) in one pass over the matrix.
     pub fn mass_mul_add_two(&self, x: &[f64], y: &mut [f64]) {
@@ -362,7 +346,7 @@ impl DOperator {
         }
         let llt = LltRef::<usize, f64>::new(&self.symbolic, &self.l_values);
         let buf = &mut self.solve_buf;
-        self.perm.solve_two_with(rhs, &mut self.work2, |w| {
+        self.perm.solve_two_with(rhs, |w| {
             let n = w.len() / 2;
             let mat = MatMut::from_column_major_slice_mut(w, n, 2);
             llt.solve_in_place_with_conj(Conj::No, mat, Par::Seq, MemStack::new(buf));

@@ -401,7 +401,7 @@ impl Stepper {
         self.flow = None;
         self.pending = None;
         // without a restored memory the next solve factors afresh
-        self.stokes.forget_preconditioner();
+        self.stokes.forget_memory();
         Ok(())
     }
 

@@ -17,7 +17,7 @@ use crate::geometry::Container;
 use crate::mesh::Mesh;
 use crate::nematic::{
     FlowOutput, InitialField, PreconditionerSource, State, StepError, StepParams, Stepper,
-    StokesMemory, initial_d_perturbed,
+    StokesMemory, initial_d,
 };
 use crate::stokes::RigidDof;
 use activenem_schemas::proto;
@@ -162,7 +162,7 @@ impl Simulation {
             InitialState::MinusHalf => InitialField::MinusHalf,
             InitialState::Random => InitialField::Random(i.seed),
         };
-        initial_d_perturbed(
+        initial_d(
             field,
             i.lam1,
             i.noise,

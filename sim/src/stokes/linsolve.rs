@@ -82,7 +82,7 @@ pub(crate) struct PermutedLower {
     inv: Vec<usize>,
     /// Gathered values.
     values: Vec<f64>,
-    /// Permuted right-hand side for the solves.
+    /// Permuted right-hand sides for the solves (room for two).
     work: Vec<f64>,
 }
 
@@ -147,7 +147,7 @@ impl PermutedLower {
             fwd,
             inv,
             values,
-            work: vec![0.0; n],
+            work: vec![0.0; 2 * n],
         })
     }
 
@@ -219,32 +219,29 @@ impl PermutedLower {
     /// Solve in place for `x` in the original order with `solve` acting on
     /// the permuted vector.
     pub(crate) fn solve_with(&mut self, x: &mut [f64], solve: impl FnOnce(&mut [f64])) {
-        for (w, &i) in self.work.iter_mut().zip(&self.fwd) {
-            *w = x[i];
+        let w = &mut self.work[..self.n];
+        for (wi, &i) in w.iter_mut().zip(&self.fwd) {
+            *wi = x[i];
         }
-        solve(&mut self.work);
+        solve(w);
         for (xi, &ip) in x.iter_mut().zip(&self.inv) {
-            *xi = self.work[ip];
+            *xi = w[ip];
         }
     }
 
     /// Two columns `[x0 | x1]` at once.
-    pub(crate) fn solve_two_with(
-        &mut self,
-        x: &mut [f64],
-        work2: &mut [f64],
-        solve: impl FnOnce(&mut [f64]),
-    ) {
+    pub(crate) fn solve_two_with(&mut self, x: &mut [f64], solve: impl FnOnce(&mut [f64])) {
         let n = self.n;
+        let w = &mut self.work;
         for c in 0..2 {
-            for (w, &i) in work2[c * n..(c + 1) * n].iter_mut().zip(&self.fwd) {
-                *w = x[c * n + i];
+            for (wi, &i) in w[c * n..(c + 1) * n].iter_mut().zip(&self.fwd) {
+                *wi = x[c * n + i];
             }
         }
-        solve(work2);
+        solve(w);
         for c in 0..2 {
             for (xi, &ip) in x[c * n..(c + 1) * n].iter_mut().zip(&self.inv) {
-                *xi = work2[c * n + ip];
+                *xi = w[c * n + ip];
             }
         }
     }

@@ -93,9 +93,11 @@ pub struct Reuse {
 }
 
 impl Default for Reuse {
-    /// 200 solves, 10 iterations, 1e-13: the time-step probe of session 3
-    /// measured 3 to 4 iterations to 1e-15 with a factorization 55 steps
-    /// old (dt = 0.1), the solution within 4e-14 of the direct one.
+    /// 200 solves, 10 iterations, 1e-13: in the time stepper GMRES needs
+    /// 4 to 5 iterations per step with this (the `GMRES` column of
+    /// `activenem bench step`), and its solution is within 1e-13 of the
+    /// direct one (test
+    /// `a_reused_factorization_preconditions_gmres_to_the_direct_solution`).
     fn default() -> Self {
         Self {
             max_age: 200,
@@ -338,56 +340,6 @@ impl StokesSolver {
         let nfull = 2 * nbv + nbp;
         let nred0 = nfull - 2 * k1 + 3;
 
-        // Targets in reduced order. Non-ring-0: the full order. Ring 0: the
-        // full order without the object velocity DOFs (i = 0), then 3 rigid.
-        let mut targets = vec![Target::Fixed; n_el * nfull];
-        for e in 0..n_el {
-            let (et, er) = (e / n_r, e % n_r);
-            let mut list = Vec::with_capacity(nfull);
-            for j in 0..k1 {
-                for i in 0..k1 {
-                    let a = (et * k + j) % n_ang;
-                    let r = er * k + i;
-                    for c in 0..2 {
-                        if r == 0 {
-                            continue; // replaced by rigid DOFs
-                        }
-                        let t = if r == n_rad - 1 {
-                            Target::Wall((2 * a + c) as u32)
-                        } else {
-                            Target::Unknown((2 * (a * (n_rad - 2) + r - 1) + c) as u32)
-                        };
-                        list.push(t);
-                    }
-                }
-            }
-            if er != 0 {
-                // no object nodes: list has 2 nbv entries in full order
-                debug_assert_eq!(list.len(), 2 * nbv);
-            }
-            for j in 0..k {
-                for i in 0..k {
-                    let ap = (et * (k - 1) + j) % n_pang;
-                    let rp = er * (k - 1) + i;
-                    let gp = ap * n_prad + rp;
-                    list.push(if gp == 0 {
-                        Target::Fixed
-                    } else {
-                        Target::Unknown((p_offset + gp - 1) as u32)
-                    });
-                }
-            }
-            if er == 0 {
-                for r in 0..3 {
-                    list.push(Target::Unknown((rigid_offset + r) as u32));
-                }
-                debug_assert_eq!(list.len(), nred0);
-            } else {
-                debug_assert_eq!(list.len(), nfull);
-            }
-            targets[e * nfull..e * nfull + list.len()].copy_from_slice(&list);
-        }
-
         let mut rigid_lever = vec![[0.0; 2]; n_theta * k1];
         for et in 0..n_theta {
             for j in 0..k1 {
@@ -396,7 +348,8 @@ impl StokesSolver {
             }
         }
 
-        // The full local layout of every element (matrix-free operator).
+        // The full local layout of every element: where each velocity and
+        // pressure DOF lives (also the matrix-free operator's map).
         let mut fmap = vec![Full::Zero; n_el * nfull];
         for e in 0..n_el {
             let (et, er) = (e / n_r, e % n_r);
@@ -426,6 +379,33 @@ impl StokesSolver {
                         Full::Unknown((p_offset + gp - 1) as u32)
                     };
                 }
+            }
+        }
+
+        // Targets in reduced order, from the full layout: non-ring-0 the
+        // full order; ring 0 the full order without the object velocity DOFs
+        // (i = 0), then the 3 rigid DOFs.
+        let mut targets = vec![Target::Fixed; n_el * nfull];
+        for e in 0..n_el {
+            let t = &mut targets[e * nfull..(e + 1) * nfull];
+            let mut nt = 0;
+            for f in &fmap[e * nfull..(e + 1) * nfull] {
+                let target = match *f {
+                    Full::Rigid(..) => continue, // replaced by rigid DOFs
+                    Full::Unknown(g) => Target::Unknown(g),
+                    Full::Wall(w) => Target::Wall(w),
+                    Full::Zero => Target::Fixed,
+                };
+                t[nt] = target;
+                nt += 1;
+            }
+            if e % n_r == 0 {
+                for r in 0..3 {
+                    t[nt + r] = Target::Unknown((rigid_offset + r) as u32);
+                }
+                debug_assert_eq!(nt + 3, nred0);
+            } else {
+                debug_assert_eq!(nt, nfull);
             }
         }
 
@@ -984,9 +964,9 @@ impl StokesSolver {
                 *dc = bc - *dc;
             }
             res = d.iter().map(|v| v * v).sum::<f64>().sqrt() / bn;
-            // The LDL^T solve alone leaves 5e-15..2e-14 (k = 2..4, the
-            // residual probe of session 3), and a refinement step does not
-            // lower that: refine only when a regularized pivot left more.
+            // The LDL^T solve alone leaves 5e-15..2e-14 at k = 2..4 (test
+            // `the_ldlt_solve_needs_no_refinement`), which a refinement step
+            // does not lower: refine only when a regularized pivot left more.
             if it == steps || res < REFINE_ABOVE {
                 break;
             }
@@ -1146,9 +1126,12 @@ impl StokesSolver {
         }
     }
 
-    /// Drop the preconditioner: the next solve factors afresh.
-    pub fn forget_preconditioner(&mut self) {
+    /// Forget the solver's memory (the preconditioner and the last
+    /// solutions): the next solve factors afresh and starts from nothing,
+    /// as after construction. For a state set from elsewhere.
+    pub fn forget_memory(&mut self) {
         self.pre_age = None;
+        self.n_sols = 0;
     }
 
     /// Whether the last solve factored the matrix (otherwise it reused an
