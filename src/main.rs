@@ -11,7 +11,12 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match commands::dispatch(cli) {
+    // The whole command runs on a rayon worker thread: a parallel loop
+    // started there runs on this thread and the other worker, instead of
+    // putting the main thread to sleep and waking it at every loop (a few
+    // hundred context switches per time step; `activenem bench step` at
+    // k = 3 on 24 x 4 went from about 5.5 to 4 ms per step).
+    match rayon::scope(|_| commands::dispatch(cli)) {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");

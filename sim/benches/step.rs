@@ -6,7 +6,7 @@
 
 use activenem_schemas::scenario::Scenario;
 use activenem_sim::simulation::{Simulation, params_at};
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, criterion_group};
 
 const DEFAULT: &str = include_str!("../../data/scenarios/default.toml");
 
@@ -39,4 +39,11 @@ fn bench(c: &mut Criterion) {
 }
 
 criterion_group!(benches, bench);
-criterion_main!(benches);
+
+/// As `criterion_main!`, with the benches on a rayon worker thread, as
+/// `activenem` runs its commands (see its `main`): parallel loops then do
+/// not put the calling thread to sleep and wake it every time.
+fn main() {
+    rayon::scope(|_| benches());
+    Criterion::default().configure_from_args().final_summary();
+}

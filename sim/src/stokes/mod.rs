@@ -15,13 +15,14 @@
 //!
 //! The sparsity pattern never changes for a mesh: it is analysed once
 //! (AMD + symbolic LDL^T by default, or COLAMD + symbolic LU). Assembly
-//! prepares per element the basis gradients, the weighted viscosity and the
-//! right-hand side at the quadrature points (rayon over elements); the
+//! prepares per element the weighted viscosity and the right-hand side at
+//! the quadrature points (rayon over elements); the
 //! element matrices, their scatter into the global matrix (sequential,
 //! through precomputed positions) and the numeric refactorization follow
 //! only when a factorization is needed. By default every solve factors.
 //! With [`StokesSolver::set_reuse`] (the time stepper's setting), a solve
-//! instead runs GMRES on the matrix-free operator, preconditioned by the last
+//! instead runs GMRES on the matrix-free operator (batched over the
+//! elements as GEMMs, see `matfree`), preconditioned by the last
 //! factorization (of a nearby matrix: the object a little elsewhere, `S` a
 //! little different) and started from the extrapolation of the last two
 //! solutions, to the relative residual 1e-13; it factors afresh when the
@@ -34,12 +35,14 @@
 mod bench;
 mod krylov;
 mod linsolve;
+mod matfree;
 mod resistance;
 
 pub use bench::{BenchRow, bench_stokes, bench_stokes_default, sample_forcing};
 pub(crate) use linsolve::PermutedLower;
 use linsolve::{LdltState, LuState};
 pub use linsolve::{LinearSolver, supernodal_threshold};
+use matfree::{BatchWork, MatrixFree};
 pub use resistance::{Resistance, resistance_matrix};
 
 use crate::fem::{GEOM_STRIDE, Lagrange1d, Tabulation, gauss_legendre};
@@ -226,8 +229,8 @@ pub struct StokesSolver {
     fmap: Vec<Full>,
     /// Per-element data of the assembled forcing ([`prepare_kernel`]).
     edata: Vec<f64>,
-    /// Per-element outputs of the matrix-free operator.
-    ybuf: Vec<f64>,
+    /// Work arrays of the batched matrix-free operator.
+    batch: BatchWork,
     /// Whether `values`/`rhs` hold the matrix of the last assembly.
     matrix_built: bool,
     // linear system
@@ -314,6 +317,7 @@ impl StokesSolver {
         let bp = Lagrange1d::gll(k - 1);
         let tab_v = Tabulation::new(&bv, &qx);
         let tab_p = Tabulation::new(&bp, &qx);
+        let batch = BatchWork::new(&tab_v, &tab_p, mesh.n_elements());
         let mut p_to_v = vec![0.0; (k + 1) * k];
         let mut scratch = vec![0.0; k];
         for (iv, &xv) in bv.nodes.iter().enumerate() {
@@ -500,7 +504,7 @@ impl StokesSolver {
             rigid_lever,
             fmap,
             edata: vec![0.0; n_el * data_len(k, nq)],
-            ybuf: vec![0.0; n_el * nfull],
+            batch,
             matrix_built: false,
             col_ptr,
             row_idx,
@@ -716,7 +720,6 @@ impl StokesSolver {
         {
             let geom = &self.geom;
             let tv = &self.tab_v;
-            let tp = &self.tab_p;
             let dl = data_len(k, self.nq);
             self.edata
                 .par_chunks_mut(dl)
@@ -726,7 +729,6 @@ impl StokesSolver {
                     prepare_kernel(
                         k,
                         tv,
-                        tp,
                         &geom[rng.start * GEOM_STRIDE..rng.end * GEOM_STRIDE],
                         forcing.beta,
                         forcing.s.map(|s| &s[rng.start * 5..rng.end * 5]),
@@ -774,7 +776,9 @@ impl StokesSolver {
         let stride = nfull * nfull + nfull;
         {
             let edata = &self.edata;
+            let (geom, tv, tp) = (&self.geom, &self.tab_v, &self.tab_p);
             let dl = data_len(k, self.nq);
+            let gl = nq2 * GEOM_STRIDE;
             let pg = self.per_group;
             let sl = kernel_scratch_len(k, self.nq);
             self.elem
@@ -784,7 +788,15 @@ impl StokesSolver {
                 .for_each(|(gi, (bufs, scratch))| {
                     for (el, buf) in bufs.chunks_mut(stride).enumerate() {
                         let e = gi * pg + el;
-                        matrix_kernel(k, nq2, &edata[e * dl..(e + 1) * dl], buf, scratch);
+                        matrix_kernel(
+                            k,
+                            tv,
+                            tp,
+                            &geom[e * gl..(e + 1) * gl],
+                            &edata[e * dl..(e + 1) * dl],
+                            buf,
+                            scratch,
+                        );
                     }
                 });
         }
@@ -1064,11 +1076,9 @@ impl StokesSolver {
             RigidDof::Free => None,
         });
         let ctx = MatrixFree {
-            k: self.k,
-            nq2: self.nq * self.nq,
             nfull: self.nfull,
             dl: data_len(self.k, self.nq),
-            per_group: self.per_group,
+            geom: &self.geom,
             edata: &self.edata,
             fmap: &self.fmap,
             lever: &self.rigid_lever,
@@ -1079,7 +1089,7 @@ impl StokesSolver {
         let (b, warm) = rest.split_at_mut(n);
         let warm = &mut warm[..n];
         // b = sum_e (f_e - K_e lift_e): walls and prescribed rigid values
-        ctx.rhs(&self.wall_values, &mut self.ybuf, b);
+        ctx.rhs(&mut self.batch, &self.wall_values, b);
         // start: 2 x_n - x_(n-1) (or x_n), kept in `warm` until accepted
         if self.n_sols >= 2 {
             for ((w, &xn), &xp) in warm.iter_mut().zip(x.iter()).zip(&self.sol_prev) {
@@ -1089,13 +1099,13 @@ impl StokesSolver {
             warm.copy_from_slice(x);
         }
         let ldlt = self.ldlt.as_mut().expect("LDLT");
-        let ybuf = &mut self.ybuf;
+        let batch = &mut self.batch;
         let info = gm.solve(
             b,
             warm,
             reuse.tol,
             1,
-            |v, out| ctx.apply(v, ybuf, out),
+            |v, out| ctx.apply(batch, v, out),
             |v| ldlt.solve(v),
         );
         self.gmres = Some(gm);
@@ -1337,10 +1347,17 @@ impl StokesSolver {
             let mut ke = [0.0; 3 * MAX_NB];
             xe[..2 * nbv].copy_from_slice(&ue[..2 * nbv]);
             xe[2 * nbv..nfull].copy_from_slice(&pe[..nbp]);
-            apply_kernel(k, nq2, data, &xe[..nfull], &mut ke[..nfull]);
+            let geom = &self.geom[e * nq2 * GEOM_STRIDE..(e + 1) * nq2 * GEOM_STRIDE];
+            matfree::element_apply(
+                &self.tab_v,
+                &self.tab_p,
+                geom,
+                &data[..6 * nq2],
+                &xe[..nfull],
+                &mut ke[..nfull],
+            );
             // Viscous part: the 2E block is K_v = K - beta-part; we compute
             // it directly at the quadrature points instead.
-            let geom = &self.geom[e * nq2 * GEOM_STRIDE..(e + 1) * nq2 * GEOM_STRIDE];
             let mut visc = [0.0; 3];
             let mut pres = [0.0; 3];
             for q in 0..nq2 {
@@ -1508,27 +1525,39 @@ fn sym(g: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
     [[g[0][0], o], [o, g[1][1]]]
 }
 
-/// Length of an element's prepared data: `L = [G_x | G_y]`
-/// (`nbv x 2 nq2`), the weighted viscosity `D` (6 per point), `P = -w psi`
-/// (`nbp x nq2`) and the right-hand side (`nfull`, last).
+/// Length of an element's prepared data: the weighted viscosity `D`
+/// (6 per point) and the right-hand side (`nfull`, last). The geometry at
+/// the points (the mesh's records) and the reference tabulations complete
+/// it. Keeping the per-element data this small (3.7 KB at k = 3 against
+/// 14 KB with the physical gradients stored) lets the matrix-free operator
+/// and the factorization share the L2 cache in GMRES.
 fn data_len(k: usize, nq: usize) -> usize {
     let (nbv, nbp, nq2) = ((k + 1) * (k + 1), k * k, nq * nq);
-    nbv * 2 * nq2 + nbp * nq2 + 6 * nq2 + 2 * nbv + nbp
+    6 * nq2 + 2 * nbv + nbp
 }
 
-/// First stage of the element kernel: at every point the physical
-/// gradients of the velocity basis (`L = [G_x | G_y]`), the weighted
+/// Physical gradients of the velocity basis at one point from the
+/// reference ones and the geometry record `g` (`g_x = g2 d_xi + g4 d_eta`,
+/// `g_y = g3 d_xi + g5 d_eta`).
+#[inline(always)]
+fn physical_gradients(g: &[f64], dxi: &[f64], deta: &[f64], lx: &mut [f64], ly: &mut [f64]) {
+    for (((x, y), &a), &b) in lx.iter_mut().zip(ly.iter_mut()).zip(dxi).zip(deta) {
+        *x = g[2] * a + g[4] * b;
+        *y = g[3] * a + g[5] * b;
+    }
+}
+
+/// First stage of the element kernel: at every point the weighted
 /// viscosity `D = w (diag(2, 2, 1) + beta C)` in engineering-strain form
-/// (`d00, d01, d02, d11, d12, d22`), `P = -w psi`, and the element
-/// right-hand side `-int sigma_f : grad v + int f . v` (local order
-/// velocity `2 l + c`, then pressure). Both the element matrix
-/// ([`matrix_kernel`]) and the matrix-free operator ([`apply_kernel`]) are
-/// built from it.
+/// (`d00, d01, d02, d11, d12, d22`), and the element right-hand side
+/// `-int sigma_f : grad v + int f . v` (local order velocity `2 l + c`,
+/// then pressure). Both the element matrix ([`matrix_kernel`]) and the
+/// matrix-free operator ([`matfree`]) are built from it, with the
+/// geometry records and the reference tabulations.
 #[allow(clippy::too_many_arguments)]
 fn prepare_kernel(
     k: usize,
     tv: &Tabulation,
-    tp: &Tabulation,
     geom: &[f64],
     beta: f64,
     s: Option<&[f64]>,
@@ -1537,12 +1566,12 @@ fn prepare_kernel(
     data: &mut [f64],
 ) {
     let nbv = (k + 1) * (k + 1);
-    let nbp = k * k;
     let nq2 = tv.nq * tv.nq;
-    let (lm, rest) = data.split_at_mut(nbv * 2 * nq2);
-    let (dq, rest) = rest.split_at_mut(6 * nq2);
-    let (pm, f) = rest.split_at_mut(nbp * nq2);
+    let (dq, f) = data.split_at_mut(6 * nq2);
     f.fill(0.0);
+    let mut lx = [0.0; MAX_NB];
+    let mut ly = [0.0; MAX_NB];
+    let (lx, ly) = (&mut lx[..nbv], &mut ly[..nbv]);
     for q in 0..nq2 {
         let g = &geom[q * GEOM_STRIDE..(q + 1) * GEOM_STRIDE];
         let w = g[6];
@@ -1563,22 +1592,14 @@ fn prepare_kernel(
         }
         dq[6 * q..6 * q + 6]
             .copy_from_slice(&[d[0][0], d[0][1], d[0][2], d[1][1], d[1][2], d[2][2]]);
-        let (lo, hi) = lm.split_at_mut(nq2 * nbv);
-        let lx = &mut lo[q * nbv..(q + 1) * nbv];
-        let ly = &mut hi[q * nbv..(q + 1) * nbv];
-        let dxi = &tv.dxi[q * nbv..(q + 1) * nbv];
-        let deta = &tv.deta[q * nbv..(q + 1) * nbv];
-        for l in 0..nbv {
-            lx[l] = g[2] * dxi[l] + g[4] * deta[l];
-            ly[l] = g[3] * dxi[l] + g[5] * deta[l];
-        }
-        for (pq, &v) in pm[q * nbp..(q + 1) * nbp]
-            .iter_mut()
-            .zip(&tp.val[q * nbp..(q + 1) * nbp])
-        {
-            *pq = -w * v;
-        }
         if let Some(sg) = sigma {
+            physical_gradients(
+                g,
+                &tv.dxi[q * nbv..(q + 1) * nbv],
+                &tv.deta[q * nbv..(q + 1) * nbv],
+                lx,
+                ly,
+            );
             let sg = &sg[q * 3..q * 3 + 3];
             let (a0, a1, a2) = (w * sg[0], w * sg[1], w * sg[2]);
             for l in 0..nbv {
@@ -1609,21 +1630,53 @@ fn prepare_kernel(
 /// `K_yy` are copied from their lower triangles, so the local matrix is
 /// exactly symmetric. The pressure coupling `-int psi_m g_c(l)` is the GEMM
 /// `P G_c^T`.
-fn matrix_kernel(k: usize, nq2: usize, data: &[f64], buf: &mut [f64], scratch: &mut [f64]) {
+#[allow(clippy::too_many_arguments)]
+fn matrix_kernel(
+    k: usize,
+    tv: &Tabulation,
+    tp: &Tabulation,
+    geom: &[f64],
+    data: &[f64],
+    buf: &mut [f64],
+    scratch: &mut [f64],
+) {
     let nbv = (k + 1) * (k + 1);
     let nbp = k * k;
     let nv = 2 * nbv;
     let nfull = nv + nbp;
+    let nq2 = tv.nq * tv.nq;
     let ncol = 2 * nq2;
     let r3 = 3 * nbv;
-    let (lm, rest) = data.split_at(nbv * ncol);
-    let (dq, rest) = rest.split_at(6 * nq2);
-    let pm = &rest[..nbp * nq2];
+    let dq = &data[..6 * nq2];
     let (kmat, f) = buf.split_at_mut(nfull * nfull);
     f.copy_from_slice(&data[data.len() - nfull..]);
     let (rm, rest) = scratch.split_at_mut(r3 * ncol);
     let (kv, rest) = rest.split_at_mut(nbv * r3);
-    let bp = &mut rest[..nbp * nv];
+    let (bp, rest) = rest.split_at_mut(nbp * nv);
+    let (lm, rest) = rest.split_at_mut(nbv * ncol);
+    let pm = &mut rest[..nbp * nq2];
+    // L = [G_x | G_y] (column q: the basis gradients at point q) and
+    // P = -w psi
+    {
+        let (lxs, lys) = lm.split_at_mut(nq2 * nbv);
+        for q in 0..nq2 {
+            let g = &geom[q * GEOM_STRIDE..(q + 1) * GEOM_STRIDE];
+            physical_gradients(
+                g,
+                &tv.dxi[q * nbv..(q + 1) * nbv],
+                &tv.deta[q * nbv..(q + 1) * nbv],
+                &mut lxs[q * nbv..(q + 1) * nbv],
+                &mut lys[q * nbv..(q + 1) * nbv],
+            );
+            for (pq, &v) in pm[q * nbp..(q + 1) * nbp]
+                .iter_mut()
+                .zip(&tp.val[q * nbp..(q + 1) * nbp])
+            {
+                *pq = -g[6] * v;
+            }
+        }
+    }
+    let (lm, pm) = (&*lm, &*pm);
     for q in 0..nq2 {
         let d = &dq[6 * q..6 * q + 6];
         let (d00, d01, d02, d11, d12, d22) = (d[0], d[1], d[2], d[3], d[4], d[5]);
@@ -1706,181 +1759,17 @@ fn matrix_kernel(k: usize, nq2: usize, data: &[f64], buf: &mut [f64], scratch: &
     }
 }
 
-/// The matrix-free element operator: `y = K_e x` (full local layout) from
-/// the prepared `data`, without forming `K_e`: the velocity gradient and
-/// pressure at every point, the stress `D E - p I`, and their integrals
-/// against the test functions (about 170 multiply-adds per point at k = 3,
-/// against 1,500 for the element matrix).
-fn apply_kernel(k: usize, nq2: usize, data: &[f64], x: &[f64], y: &mut [f64]) {
-    let nbv = (k + 1) * (k + 1);
-    let nbp = k * k;
-    let nv = 2 * nbv;
-    let (lm, rest) = data.split_at(nbv * 2 * nq2);
-    let (dq, rest) = rest.split_at(6 * nq2);
-    let pm = &rest[..nbp * nq2];
-    let (yv, yp) = y.split_at_mut(nv);
-    let yp = &mut yp[..nbp];
-    yv.fill(0.0);
-    yp.fill(0.0);
-    let (xv, xp) = x.split_at(nv);
-    let xp = &xp[..nbp];
-    for q in 0..nq2 {
-        let lx = &lm[q * nbv..(q + 1) * nbv];
-        let ly = &lm[(nq2 + q) * nbv..(nq2 + q + 1) * nbv];
-        let (mut uxx, mut uxy, mut uyx, mut uyy) = (0.0, 0.0, 0.0, 0.0);
-        for ((u, &a), &b) in xv.chunks_exact(2).zip(lx).zip(ly) {
-            uxx += a * u[0];
-            uxy += b * u[0];
-            uyx += a * u[1];
-            uyy += b * u[1];
-        }
-        let pq = &pm[q * nbp..(q + 1) * nbp];
-        let mut wp = 0.0; // -w p
-        for (&c, &pv) in pq.iter().zip(xp) {
-            wp += c * pv;
-        }
-        let d = &dq[6 * q..6 * q + 6];
-        let e2 = uxy + uyx;
-        let s0 = d[0] * uxx + d[1] * uyy + d[2] * e2 + wp;
-        let s1 = d[1] * uxx + d[3] * uyy + d[4] * e2 + wp;
-        let s2 = d[2] * uxx + d[4] * uyy + d[5] * e2;
-        for ((o, &a), &b) in yv.chunks_exact_mut(2).zip(lx).zip(ly) {
-            o[0] += a * s0 + b * s2;
-            o[1] += b * s1 + a * s2;
-        }
-        let div = uxx + uyy;
-        for (o, &c) in yp.iter_mut().zip(pq) {
-            *o += c * div;
-        }
-    }
-}
-
 /// Scratch length per matrix-kernel invocation.
 fn kernel_scratch_len(k: usize, nq: usize) -> usize {
     let nbv = (k + 1) * (k + 1);
     let nbp = k * k;
     let nq2 = nq * nq;
-    3 * nbv * 2 * nq2 + 3 * nbv * nbv + 2 * nbp * nbv
+    3 * nbv * 2 * nq2 + 3 * nbv * nbv + 2 * nbp * nbv + nbv * 2 * nq2 + nbp * nq2
 }
 
 /// Elements are processed in this many contiguous groups, each with its own
 /// scratch (results do not depend on the grouping).
 const N_GROUPS: usize = 8;
-
-/// The Stokes operator applied element by element from the prepared data
-/// (no matrix): gather each element's local vector (unknowns; object nodes
-/// from the rigid DOFs; walls and the pinned pressure as zero or as their
-/// lift), [`apply_kernel`] in parallel into per-element buffers, then a
-/// sequential scatter (rigid rows: `T^T`), so the result does not depend on
-/// the threads.
-struct MatrixFree<'a> {
-    k: usize,
-    nq2: usize,
-    nfull: usize,
-    dl: usize,
-    per_group: usize,
-    edata: &'a [f64],
-    fmap: &'a [Full],
-    lever: &'a [[f64; 2]],
-    ro: usize,
-    prescribed: [Option<f64>; 3],
-}
-
-impl MatrixFree<'_> {
-    /// Per-element `y_e = K_e x_e (- f_e)` into `ybuf`: with `lift`, x_e
-    /// holds the wall values and prescribed rigid values (zero elsewhere)
-    /// and `y_e = f_e - K_e x_e`; without, x_e holds `v` (prescribed rigid
-    /// DOFs zero) and `y_e = K_e x_e`.
-    fn elements(&self, v: &[f64], lift: Option<&[f64]>, ybuf: &mut [f64]) {
-        let (nfull, dl, pg) = (self.nfull, self.dl, self.per_group);
-        let rig: [f64; 3] = match lift {
-            Some(_) => std::array::from_fn(|r| self.prescribed[r].unwrap_or(0.0)),
-            None => std::array::from_fn(|r| {
-                if self.prescribed[r].is_some() {
-                    0.0
-                } else {
-                    v[self.ro + r]
-                }
-            }),
-        };
-        ybuf.par_chunks_mut(nfull * pg)
-            .enumerate()
-            .for_each(|(gi, ys)| {
-                let mut xe = [0.0; 3 * MAX_NB];
-                for (el, ye) in ys.chunks_mut(nfull).enumerate() {
-                    let e = gi * pg + el;
-                    let fm = &self.fmap[e * nfull..(e + 1) * nfull];
-                    for (xi, t) in xe.iter_mut().zip(fm) {
-                        *xi = match (*t, lift) {
-                            (Full::Unknown(g), None) => v[g as usize],
-                            (Full::Wall(w), Some(wall)) => wall[w as usize],
-                            (Full::Rigid(j, c), _) => {
-                                let c = c as usize;
-                                rig[c] + self.lever[j as usize][c] * rig[2]
-                            }
-                            _ => 0.0,
-                        };
-                    }
-                    let data = &self.edata[e * dl..(e + 1) * dl];
-                    let f = &data[dl - nfull..];
-                    if lift.is_some() && xe[..nfull].iter().all(|&v| v == 0.0) {
-                        // nothing to lift (no-slip walls, free object)
-                        ye.copy_from_slice(f);
-                        continue;
-                    }
-                    apply_kernel(self.k, self.nq2, data, &xe[..nfull], ye);
-                    if lift.is_some() {
-                        for (y, &fv) in ye.iter_mut().zip(f) {
-                            *y = fv - *y;
-                        }
-                    }
-                }
-            });
-    }
-
-    /// Sequential scatter of the per-element vectors into `out` (zeroed
-    /// first).
-    fn scatter(&self, ybuf: &[f64], out: &mut [f64]) {
-        out.fill(0.0);
-        for (ye, fm) in ybuf.chunks(self.nfull).zip(self.fmap.chunks(self.nfull)) {
-            for (&y, t) in ye.iter().zip(fm) {
-                match *t {
-                    Full::Unknown(g) => out[g as usize] += y,
-                    Full::Rigid(j, c) => {
-                        let c = c as usize;
-                        out[self.ro + c] += y;
-                        out[self.ro + 2] += self.lever[j as usize][c] * y;
-                    }
-                    _ => {}
-                }
-            }
-        }
-    }
-
-    /// `out = A v` with the prescribed rigid rows and columns of the
-    /// identity (as the assembled matrix has them).
-    fn apply(&self, v: &[f64], ybuf: &mut [f64], out: &mut [f64]) {
-        self.elements(v, None, ybuf);
-        self.scatter(ybuf, out);
-        for r in 0..3 {
-            if self.prescribed[r].is_some() {
-                out[self.ro + r] = v[self.ro + r];
-            }
-        }
-    }
-
-    /// The right-hand side with the walls and prescribed rigid values lifted
-    /// (as the assembled one has it).
-    fn rhs(&self, wall: &[f64], ybuf: &mut [f64], b: &mut [f64]) {
-        self.elements(&[], Some(wall), ybuf);
-        self.scatter(ybuf, b);
-        for r in 0..3 {
-            if let Some(v) = self.prescribed[r] {
-                b[self.ro + r] = v;
-            }
-        }
-    }
-}
 
 /// Relative residual above which a solve is refined (see `solve_refined`).
 const REFINE_ABOVE: f64 = 1e-12;

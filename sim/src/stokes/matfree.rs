@@ -1,0 +1,408 @@
+//! The matrix-free Stokes operator, batched over all elements.
+//!
+//! With reference derivatives `A = [D_xi; D_eta]` (`2 nq2 x nbv`: the
+//! velocity basis' `xi` and `eta` derivatives at the points) and the
+//! pressure basis values `Psi` (`nq2 x nbp`), shared by every element,
+//! `y = K x` for all elements at once is
+//!
+//! 1. two GEMMs: `G = A U` (reference gradients of both velocity
+//!    components of every element, `U` is `nbv x 2 n_e`) and `P = Psi X_p`;
+//! 2. a pass over the points: physical gradients with the geometry record
+//!    (`d_x = g2 d_xi + g4 d_eta`, `d_y = g3 d_xi + g5 d_eta`), the stress
+//!    `D E - p I` with the weighted viscosity `D` of the element data, mapped
+//!    back to reference derivatives (`T`), and `-w div u`;
+//! 3. two GEMMs: `Y = A^T T` and `Y_p = Psi^T (-w div u)`.
+//!
+//! The GEMMs run in faer's SIMD kernels, and the data read per point is
+//! the geometry record and `D` (13 numbers) instead of the physical
+//! gradients of every basis function: at k = 3 on 24 x 4 one operator
+//! application takes about a third of the time of an element-by-element
+//! loop.
+
+use super::{Full, MAX_NB};
+use crate::fem::{GEOM_STRIDE, Tabulation};
+use faer::linalg::matmul::matmul;
+use faer::{Accum, MatMut, MatRef, Par};
+
+/// Reference operators and work arrays of the batched operator, allocated
+/// once per mesh topology.
+pub(super) struct BatchWork {
+    nbv: usize,
+    nbp: usize,
+    nq2: usize,
+    /// `A = [D_xi; D_eta]`, column-major `2 nq2 x nbv`.
+    a_ref: Vec<f64>,
+    /// `Psi`, column-major `nq2 x nbp`.
+    psi: Vec<f64>,
+    /// Velocities, column `2 e + c` (`nbv x 2 n_e`).
+    u: Vec<f64>,
+    /// Pressures, column `e` (`nbp x n_e`).
+    xp: Vec<f64>,
+    /// `A U`, then (reused) the mapped stresses `T` (`2 nq2 x 2 n_e`).
+    g: Vec<f64>,
+    /// `Psi X_p`, then (reused) `-w div u` (`nq2 x n_e`).
+    pv: Vec<f64>,
+    /// `A^T T` (`nbv x 2 n_e`).
+    y: Vec<f64>,
+    /// `Psi^T (-w div u)` (`nbp x n_e`).
+    yp: Vec<f64>,
+}
+
+impl BatchWork {
+    /// Work arrays for `ne` elements with the velocity and pressure
+    /// tabulations `tv`, `tp` (same points).
+    pub(super) fn new(tv: &Tabulation, tp: &Tabulation, ne: usize) -> Self {
+        let nbv = tv.n1 * tv.n1;
+        let nbp = tp.n1 * tp.n1;
+        let nq2 = tv.nq * tv.nq;
+        let mut a_ref = vec![0.0; 2 * nq2 * nbv];
+        for l in 0..nbv {
+            for q in 0..nq2 {
+                a_ref[l * 2 * nq2 + q] = tv.dxi[q * nbv + l];
+                a_ref[l * 2 * nq2 + nq2 + q] = tv.deta[q * nbv + l];
+            }
+        }
+        let mut psi = vec![0.0; nq2 * nbp];
+        for m in 0..nbp {
+            for q in 0..nq2 {
+                psi[m * nq2 + q] = tp.val[q * nbp + m];
+            }
+        }
+        Self {
+            nbv,
+            nbp,
+            nq2,
+            a_ref,
+            psi,
+            u: vec![0.0; nbv * 2 * ne],
+            xp: vec![0.0; nbp * ne],
+            g: vec![0.0; 2 * nq2 * 2 * ne],
+            pv: vec![0.0; nq2 * ne],
+            y: vec![0.0; nbv * 2 * ne],
+            yp: vec![0.0; nbp * ne],
+        }
+    }
+
+    /// `(y, y_p) = K (u, x_p)` for every element from the work arrays `u`,
+    /// `xp` into `y`, `yp`, on one thread: split over two with
+    /// `rayon::join` it took twice as long (measured).
+    fn kernel(&mut self, geom: &[f64], edata: &[f64], dl: usize) {
+        let shared = Shared {
+            nbv: self.nbv,
+            nbp: self.nbp,
+            nq2: self.nq2,
+            a_ref: &self.a_ref,
+            psi: &self.psi,
+            geom,
+            edata,
+            dl,
+        };
+        shared.range(
+            0,
+            &self.u,
+            &self.xp,
+            &mut self.g,
+            &mut self.pv,
+            &mut self.y,
+            &mut self.yp,
+        );
+    }
+}
+
+/// What [`BatchWork::kernel`] reads.
+struct Shared<'a> {
+    nbv: usize,
+    nbp: usize,
+    nq2: usize,
+    a_ref: &'a [f64],
+    psi: &'a [f64],
+    geom: &'a [f64],
+    edata: &'a [f64],
+    dl: usize,
+}
+
+impl Shared<'_> {
+    /// The batched operator on the elements `e0..` whose columns are the
+    /// given slices.
+    #[allow(clippy::too_many_arguments)]
+    fn range(
+        &self,
+        e0: usize,
+        u: &[f64],
+        xp: &[f64],
+        g: &mut [f64],
+        pv: &mut [f64],
+        y: &mut [f64],
+        yp: &mut [f64],
+    ) {
+        let (nbv, nbp, nq2) = (self.nbv, self.nbp, self.nq2);
+        let ne = xp.len() / nbp;
+        if ne == 0 {
+            return;
+        }
+        let a = MatRef::from_column_major_slice(self.a_ref, 2 * nq2, nbv);
+        let psi = MatRef::from_column_major_slice(self.psi, nq2, nbp);
+        matmul(
+            MatMut::from_column_major_slice_mut(g, 2 * nq2, 2 * ne),
+            Accum::Replace,
+            a,
+            MatRef::from_column_major_slice(u, nbv, 2 * ne),
+            1.0,
+            Par::Seq,
+        );
+        matmul(
+            MatMut::from_column_major_slice_mut(pv, nq2, ne),
+            Accum::Replace,
+            psi,
+            MatRef::from_column_major_slice(xp, nbp, ne),
+            1.0,
+            Par::Seq,
+        );
+        let dl = self.dl;
+        for (el, (ge, pe)) in g
+            .chunks_exact_mut(4 * nq2)
+            .zip(pv.chunks_exact_mut(nq2))
+            .enumerate()
+        {
+            let e = e0 + el;
+            let (gxa, rest) = ge.split_at_mut(nq2);
+            let (gxb, rest) = rest.split_at_mut(nq2);
+            let (gya, gyb) = rest.split_at_mut(nq2);
+            let geo = &self.geom[e * nq2 * GEOM_STRIDE..(e + 1) * nq2 * GEOM_STRIDE];
+            let dq = &self.edata[e * dl..e * dl + 6 * nq2];
+            for q in 0..nq2 {
+                let (t, wdiv) = point_stress(
+                    &geo[q * GEOM_STRIDE..(q + 1) * GEOM_STRIDE],
+                    &dq[6 * q..6 * q + 6],
+                    [gxa[q], gxb[q], gya[q], gyb[q]],
+                    pe[q],
+                );
+                (gxa[q], gxb[q], gya[q], gyb[q]) = (t[0], t[1], t[2], t[3]);
+                pe[q] = wdiv;
+            }
+        }
+        matmul(
+            MatMut::from_column_major_slice_mut(y, nbv, 2 * ne),
+            Accum::Replace,
+            a.transpose(),
+            MatRef::from_column_major_slice(g, 2 * nq2, 2 * ne),
+            1.0,
+            Par::Seq,
+        );
+        matmul(
+            MatMut::from_column_major_slice_mut(yp, nbp, ne),
+            Accum::Replace,
+            psi.transpose(),
+            MatRef::from_column_major_slice(pv, nq2, ne),
+            1.0,
+            Par::Seq,
+        );
+    }
+}
+
+/// At one point with geometry record `g` and weighted viscosity `d`, from
+/// the reference gradients `[d_xi u_x, d_eta u_x, d_xi u_y, d_eta u_y]`
+/// and the pressure `p`: the stress `D E - p I` against the test
+/// functions' reference derivatives (`[x: xi, eta, y: xi, eta]`) and
+/// `-w div u`.
+#[inline(always)]
+pub(super) fn point_stress(g: &[f64], d: &[f64], r: [f64; 4], p: f64) -> ([f64; 4], f64) {
+    let [ax, bx, ay, by] = r;
+    let (g2, g3, g4, g5, w) = (g[2], g[3], g[4], g[5], g[6]);
+    let uxx = g2 * ax + g4 * bx;
+    let uxy = g3 * ax + g5 * bx;
+    let uyx = g2 * ay + g4 * by;
+    let uyy = g3 * ay + g5 * by;
+    let wp = -w * p;
+    let e2 = uxy + uyx;
+    let s0 = d[0] * uxx + d[1] * uyy + d[2] * e2 + wp;
+    let s1 = d[1] * uxx + d[3] * uyy + d[4] * e2 + wp;
+    let s2 = d[2] * uxx + d[4] * uyy + d[5] * e2;
+    (
+        [
+            g2 * s0 + g3 * s2,
+            g4 * s0 + g5 * s2,
+            g3 * s1 + g2 * s2,
+            g5 * s1 + g4 * s2,
+        ],
+        -w * (uxx + uyy),
+    )
+}
+
+/// `y = K_e x` for one element (full local layout: velocity `2 l + c`,
+/// then pressure) from its geometry records, its weighted viscosity `dq`
+/// and the reference tabulations; used for the object's loads, where the
+/// element matrices may not be formed.
+pub(super) fn element_apply(
+    tv: &Tabulation,
+    tp: &Tabulation,
+    geom: &[f64],
+    dq: &[f64],
+    x: &[f64],
+    y: &mut [f64],
+) {
+    let nbv = tv.n1 * tv.n1;
+    let nbp = tp.n1 * tp.n1;
+    let nv = 2 * nbv;
+    let nq2 = tv.nq * tv.nq;
+    let mut yv = [0.0; 2 * MAX_NB];
+    let yv = &mut yv[..nv];
+    let (_, yp) = y.split_at_mut(nv);
+    let yp = &mut yp[..nbp];
+    yp.fill(0.0);
+    for q in 0..nq2 {
+        let dxi = &tv.dxi[q * nbv..(q + 1) * nbv];
+        let deta = &tv.deta[q * nbv..(q + 1) * nbv];
+        let psi = &tp.val[q * nbp..(q + 1) * nbp];
+        let mut r = [0.0; 4];
+        for ((u, &a), &b) in x[..nv].chunks_exact(2).zip(dxi).zip(deta) {
+            r[0] += a * u[0];
+            r[1] += b * u[0];
+            r[2] += a * u[1];
+            r[3] += b * u[1];
+        }
+        let p: f64 = psi.iter().zip(&x[nv..nv + nbp]).map(|(a, b)| a * b).sum();
+        let (t, wdiv) = point_stress(
+            &geom[q * GEOM_STRIDE..(q + 1) * GEOM_STRIDE],
+            &dq[6 * q..6 * q + 6],
+            r,
+            p,
+        );
+        for ((o, &a), &b) in yv.chunks_exact_mut(2).zip(dxi).zip(deta) {
+            o[0] += a * t[0] + b * t[1];
+            o[1] += a * t[2] + b * t[3];
+        }
+        for (o, &c) in yp.iter_mut().zip(psi) {
+            *o += c * wdiv;
+        }
+    }
+    y[..nv].copy_from_slice(yv);
+}
+
+/// The Stokes operator from the prepared element data (no matrix): gather
+/// every element's local vector (unknowns; object nodes from the rigid
+/// DOFs; walls and the pinned pressure as zero or as their lift) into the
+/// batch layout, [`BatchWork`]'s kernel, and a scatter (rigid rows:
+/// `T^T`). Sequential, so the result does not depend on the threads.
+pub(super) struct MatrixFree<'a> {
+    /// Full local DOFs per element.
+    pub nfull: usize,
+    /// Length of an element's prepared data (`D` first, `f` last).
+    pub dl: usize,
+    /// Geometry records at the points (`GEOM_STRIDE` each).
+    pub geom: &'a [f64],
+    /// Prepared element data.
+    pub edata: &'a [f64],
+    /// Where each local DOF lives.
+    pub fmap: &'a [Full],
+    /// Levers of the object nodes (rotation mode values).
+    pub lever: &'a [[f64; 2]],
+    /// Offset of the rigid DOFs among the unknowns.
+    pub ro: usize,
+    /// Prescribed rigid values (`None`: free).
+    pub prescribed: [Option<f64>; 3],
+}
+
+impl MatrixFree<'_> {
+    /// Gathers local vectors into `w.u`, `w.xp`: without `lift`, from `v`
+    /// (prescribed rigid DOFs zero, walls zero); with it, the wall values
+    /// and prescribed rigid values (unknowns zero). Returns whether any
+    /// gathered value is non-zero.
+    fn gather(&self, w: &mut BatchWork, v: &[f64], lift: Option<&[f64]>) -> bool {
+        let (nbv, nbp, nfull) = (w.nbv, w.nbp, self.nfull);
+        let nv = 2 * nbv;
+        let rig: [f64; 3] = match lift {
+            Some(_) => std::array::from_fn(|r| self.prescribed[r].unwrap_or(0.0)),
+            None => std::array::from_fn(|r| {
+                if self.prescribed[r].is_some() {
+                    0.0
+                } else {
+                    v[self.ro + r]
+                }
+            }),
+        };
+        let mut any = false;
+        for (e, fm) in self.fmap.chunks_exact(nfull).enumerate() {
+            for (i, t) in fm.iter().enumerate() {
+                let x = match (*t, lift) {
+                    (Full::Unknown(g), None) => v[g as usize],
+                    (Full::Wall(j), Some(wall)) => wall[j as usize],
+                    (Full::Rigid(j, c), _) => {
+                        let c = c as usize;
+                        rig[c] + self.lever[j as usize][c] * rig[2]
+                    }
+                    _ => 0.0,
+                };
+                any |= x != 0.0;
+                if i < nv {
+                    w.u[(2 * e + i % 2) * nbv + i / 2] = x;
+                } else {
+                    w.xp[e * nbp + i - nv] = x;
+                }
+            }
+        }
+        any
+    }
+
+    /// Adds the local values `val(e, i)` into `out` (zeroed first).
+    fn scatter(&self, out: &mut [f64], val: impl Fn(usize, usize) -> f64) {
+        out.fill(0.0);
+        for (e, fm) in self.fmap.chunks_exact(self.nfull).enumerate() {
+            for (i, t) in fm.iter().enumerate() {
+                match *t {
+                    Full::Unknown(g) => out[g as usize] += val(e, i),
+                    Full::Rigid(j, c) => {
+                        let y = val(e, i);
+                        let c = c as usize;
+                        out[self.ro + c] += y;
+                        out[self.ro + 2] += self.lever[j as usize][c] * y;
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
+
+    /// Local value `i` of element `e` of the kernel's result.
+    #[inline(always)]
+    fn result(w: &BatchWork, e: usize, i: usize) -> f64 {
+        let nv = 2 * w.nbv;
+        if i < nv {
+            w.y[(2 * e + i % 2) * w.nbv + i / 2]
+        } else {
+            w.yp[e * w.nbp + i - nv]
+        }
+    }
+
+    /// `out = A v` with the prescribed rigid rows and columns of the
+    /// identity (as the assembled matrix has them).
+    pub(super) fn apply(&self, w: &mut BatchWork, v: &[f64], out: &mut [f64]) {
+        self.gather(w, v, None);
+        w.kernel(self.geom, self.edata, self.dl);
+        self.scatter(out, |e, i| Self::result(w, e, i));
+        for r in 0..3 {
+            if self.prescribed[r].is_some() {
+                out[self.ro + r] = v[self.ro + r];
+            }
+        }
+    }
+
+    /// The right-hand side `sum_e (f_e - K_e lift_e)` with the walls and
+    /// prescribed rigid values lifted (as the assembled one has it); the
+    /// kernel runs only when something is lifted.
+    pub(super) fn rhs(&self, w: &mut BatchWork, wall: &[f64], b: &mut [f64]) {
+        let (dl, nfull) = (self.dl, self.nfull);
+        let f = |e: usize, i: usize| self.edata[(e + 1) * dl - nfull + i];
+        if self.gather(w, &[], Some(wall)) {
+            w.kernel(self.geom, self.edata, self.dl);
+            self.scatter(b, |e, i| f(e, i) - Self::result(w, e, i));
+        } else {
+            self.scatter(b, f);
+        }
+        for r in 0..3 {
+            if let Some(v) = self.prescribed[r] {
+                b[self.ro + r] = v;
+            }
+        }
+    }
+}
