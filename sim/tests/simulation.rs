@@ -1,5 +1,6 @@
 //! The `Simulation`: determinism, bit-for-bit restart, the smoke scenes,
-//! second-order convergence in time, and the guards.
+//! second-order convergence in time, the guards, and the Stokes reuse
+//! against a factorization at every step.
 
 use activenem_schemas::scenario::Scenario;
 use activenem_sim::simulation::{Ending, MemoryWriter, SimError, Simulation};
@@ -250,4 +251,44 @@ fn step_bench_splits_the_step_and_stability_trials_tell_stable_from_unstable() {
     assert_eq!(row.total_dofs, row.stokes_dofs + 2 * row.nodes);
     assert_eq!(stability_trial(&s, 0.05, 1.0).unwrap(), Trial::Stable);
     assert_eq!(stability_trial(&s, 5.0, 10.0).unwrap(), Trial::Unstable);
+}
+
+/// The time stepper's Stokes solves reuse an older factorization as a GMRES
+/// preconditioner to the relative residual `Reuse::default().tol` (1e-10);
+/// over 300 steps of the default scene (k = 3, 24 x 4, dt = 0.1, the fast
+/// transient from lam1 = 0.499) the object centre stays within 1e-10 and D
+/// within 1e-9 of a factorization at every step (measured 3e-13 and 3e-12;
+/// over the whole t = 1000 of the main job r_o moved by 4e-11, against a
+/// time-discretisation error of 2e-5 at this dt).
+#[test]
+fn the_reused_stokes_factorization_follows_a_fresh_one_at_every_step() {
+    use activenem_sim::simulation::params_at;
+    let sc = Scenario::from_file(&scenarios().join("default.toml"), &[]).unwrap();
+    let run = |reuse: bool| {
+        let mut sim = Simulation::new(sc.clone()).unwrap();
+        if !reuse {
+            sim.stepper.stokes.set_reuse(None);
+        }
+        let dt = sim.stepper.dt();
+        let mut gmres = 0;
+        for _ in 0..300 {
+            let t = sim.stepper.state.t;
+            let p = params_at(&sim.scenario, t);
+            let d_t = params_at(&sim.scenario, t + dt).d_t;
+            sim.stepper.advance(&p, d_t).unwrap();
+            gmres += sim.stepper.stokes.last_iterations();
+        }
+        (sim.stepper.state.clone(), gmres)
+    };
+    let ((a, its), (b, none)) = (run(true), run(false));
+    assert_eq!(none, 0, "without reuse every solve factors");
+    assert!(its > 300, "GMRES ran on most steps ({its} iterations)");
+    let dx = (a.x_o[0] - b.x_o[0]).hypot(a.x_o[1] - b.x_o[1]);
+    let dd =
+        a.d.iter()
+            .zip(&b.d)
+            .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+    println!("{its} GMRES iterations in 300 steps; |dx_o| = {dx:.2e}, max |dD| = {dd:.2e}");
+    assert!(dx < 1e-10, "object centre differs by {dx:.2e}");
+    assert!(dd < 1e-9, "D differs by {dd:.2e}");
 }

@@ -378,7 +378,8 @@ fn solve_sampled(s: &mut StokesSolver) {
 
 /// The factorization of a nearby matrix (the object 0.02 away, S 1%
 /// different) preconditions GMRES to the direct solution: a few
-/// iterations, residual below the tolerance 1e-13, the unknowns within
+/// iterations, residual below a tolerance of 1e-13 (tighter than the
+/// default 1e-10), the unknowns within
 /// 1e-11 of a fresh direct solve (relative to their largest) and each part
 /// of the loads within 1e-11 of the active part's size (measured 7e-15 and
 /// 2e-13), for a free object and for a held one (prescribed rigid
@@ -409,6 +410,7 @@ fn a_reused_factorization_preconditions_gmres_to_the_direct_solution() {
         let mut s = mk(x0, held);
         s.set_reuse(Some(Reuse {
             max_iterations,
+            tol: 1e-13,
             ..Reuse::default()
         }));
         solve_sampled(&mut s);

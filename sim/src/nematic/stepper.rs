@@ -200,7 +200,8 @@ impl StepTimings {
 
 /// The Stokes solver's reuse of factorizations: [`Reuse::default`], or none
 /// with `ACTIVENEM_STOKES_REUSE=0` (a factorization every step, to compare;
-/// the results differ at the GMRES tolerance, 1e-13).
+/// the results differ at the GMRES tolerance: test
+/// `the_reused_stokes_factorization_follows_a_fresh_one_at_every_step`).
 fn stokes_reuse() -> Option<Reuse> {
     match std::env::var("ACTIVENEM_STOKES_REUSE").as_deref() {
         Ok("0") => None,

@@ -25,7 +25,7 @@
 //! elements as GEMMs, see `matfree`), preconditioned by the last
 //! factorization (of a nearby matrix: the object a little elsewhere, `S` a
 //! little different) and started from the extrapolation of the last two
-//! solutions, to the relative residual 1e-13; it factors afresh when the
+//! solutions, to the relative residual 1e-10; it factors afresh when the
 //! factorization is too old or GMRES needs too many iterations. Either way
 //! no buffer is allocated after the first solve.
 
@@ -96,16 +96,19 @@ pub struct Reuse {
 }
 
 impl Default for Reuse {
-    /// 200 solves, 10 iterations, 1e-13: in the time stepper GMRES needs
-    /// 4 to 5 iterations per step with this (the `GMRES` column of
-    /// `activenem bench step`), and its solution is within 1e-13 of the
-    /// direct one (test
-    /// `a_reused_factorization_preconditions_gmres_to_the_direct_solution`).
+    /// 200 solves, 10 iterations, 1e-10: in the time stepper GMRES needs
+    /// about 3 iterations per step with this (the `GMRES` column of
+    /// `activenem bench step`; 4.5 at 1e-13). Over the main job (t = 1000
+    /// of the default scene) the object's r_o differs from the run at
+    /// 1e-13 by at most 4e-11, and over 300 steps from a factorization at
+    /// every step by 3e-13 (test
+    /// `the_reused_stokes_factorization_follows_a_fresh_one_at_every_step`),
+    /// far below the time-discretisation error (2e-5 at dt = 0.1).
     fn default() -> Self {
         Self {
             max_age: 200,
             max_iterations: 10,
-            tol: 1e-13,
+            tol: 1e-10,
         }
     }
 }
