@@ -29,14 +29,23 @@ pub struct BenchRow {
     /// Relative residual of the last solve.
     pub residual: f64,
     /// A time step's solve with [`crate::stokes::Reuse::default`]: element
-    /// data plus GMRES on the matrix-free operator with the factorization
-    /// of a few steps before (the object moving by (2e-4, 1e-4) and `S`
-    /// growing by 0.2% per step, as in a run), milliseconds (median).
+    /// data plus GMRES on the matrix-free operator preconditioned by an
+    /// older factorization, over a run of [`reuse_steps`] solves (the
+    /// object moving by (2e-4, 1e-4) and `S` growing by 0.1% of its start
+    /// per step), milliseconds per solve (mean, including the
+    /// refactorizations the reuse policy makes).
     pub reuse_ms: f64,
     /// Mean GMRES iterations of those solves.
     pub reuse_iterations: f64,
     /// Times the LDL^T factorization failed its check and LU was used.
     pub ldlt_fallbacks: usize,
+}
+
+/// Solves in the reuse run of a system with `n_dofs` unknowns: 400 up to
+/// 5,000 unknowns (two refactorizations at the default maximum age of 200),
+/// fewer for the large systems, at least 20.
+pub fn reuse_steps(n_dofs: usize) -> usize {
+    (2_000_000 / n_dofs.max(1)).clamp(20, 400)
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -85,6 +94,7 @@ pub fn bench_stokes(k: usize, n_theta: usize, n_r: usize, reps: usize) -> Result
         sigma_f: Some(&sf),
         body: None,
     };
+    let mut svi = sv.clone();
     // warm-up (first numeric factorization allocates)
     s.assemble_and_solve(&f)?;
     let (mut ta, mut tf, mut ts) = (Vec::new(), Vec::new(), Vec::new());
@@ -101,24 +111,29 @@ pub fn bench_stokes(k: usize, n_theta: usize, n_r: usize, reps: usize) -> Result
         ts.push((t3 - t2).as_secs_f64() * 1e3);
     }
     let (residual, ldlt_fallbacks) = (s.relative_residual(), s.ldlt_fallbacks());
-    // The time stepper's regime: reuse the factorization, move a little.
+    // The time stepper's regime: reuse the factorization over a run of
+    // solves, the object moving and S changing a little every step, and
+    // factor afresh when Reuse::default says so (after 200 solves or 10
+    // GMRES iterations): the mean includes those refactorizations.
     s.set_reuse(Some(super::Reuse::default()));
     s.assemble_and_solve(&f)?;
-    let mut tr = Vec::new();
     let mut its = 0usize;
     let x0 = s.position();
-    for i in 1..=reps.max(1) {
+    let steps = reuse_steps(s.n_dofs());
+    let t0 = Instant::now();
+    for i in 1..=steps {
         let x = [x0[0] + 2e-4 * i as f64, x0[1] + 1e-4 * i as f64];
         s.set_position(x)?;
-        let amp = 1.0 + 2e-3 * i as f64;
-        let svi: Vec<f64> = sv.iter().map(|v| amp * v).collect();
+        let amp = 1.0 + 1e-3 * i as f64;
+        for (o, v) in svi.iter_mut().zip(&sv) {
+            *o = amp * v;
+        }
         let fi = Forcing { s: Some(&svi), ..f };
-        let t0 = Instant::now();
         s.assemble(&fi)?;
         s.solve()?;
-        tr.push(t0.elapsed().as_secs_f64() * 1e3);
         its += s.last_iterations();
     }
+    let reuse_ms = t0.elapsed().as_secs_f64() * 1e3 / steps as f64;
     Ok(BenchRow {
         k,
         n_theta,
@@ -130,8 +145,8 @@ pub fn bench_stokes(k: usize, n_theta: usize, n_r: usize, reps: usize) -> Result
         solve_ms: median(&mut ts),
         residual,
         ldlt_fallbacks,
-        reuse_ms: median(&mut tr),
-        reuse_iterations: its as f64 / reps.max(1) as f64,
+        reuse_ms,
+        reuse_iterations: its as f64 / steps as f64,
     })
 }
 
