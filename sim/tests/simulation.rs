@@ -225,17 +225,22 @@ fn step_bench_splits_the_step_and_stability_trials_tell_stable_from_unstable() {
         ("stokes assembly", p.stokes_assembly),
         ("stokes solve", p.stokes_solve),
         ("explicit", p.explicit),
-        ("d assembly", p.d_assembly),
-        ("d factor", p.d_factor),
         ("d solve", p.d_solve),
     ] {
         assert!(v > 0.0, "{name} = {v}");
     }
     // After the first steps the Stokes solves reuse the factorization of
-    // step 0 with GMRES (a few iterations each), so none of the timed ones
-    // factors.
+    // step 0 with GMRES, and the D solves theirs with PCG (a few iterations
+    // each), so none of the timed ones factors.
     assert_eq!(p.stokes_refactors, 0.0);
     assert_eq!(p.stokes_factor, 0.0);
+    assert_eq!(p.d_refactors, 0.0);
+    assert_eq!((p.d_assembly, p.d_factor), (0.0, 0.0));
+    assert!(
+        (1.0..=10.0).contains(&p.d_iterations),
+        "{} PCG iterations per step",
+        p.d_iterations
+    );
     assert!(
         (1.0..=10.0).contains(&p.gmres_iterations),
         "{} GMRES iterations per step",
@@ -254,20 +259,23 @@ fn step_bench_splits_the_step_and_stability_trials_tell_stable_from_unstable() {
 }
 
 /// The time stepper's Stokes solves reuse an older factorization as a GMRES
-/// preconditioner to the relative residual `Reuse::default().tol` (1e-10);
-/// over 300 steps of the default scene (k = 3, 24 x 4, dt = 0.1, the fast
-/// transient from lam1 = 0.499) the object centre stays within 1e-10 and D
-/// within 1e-9 of a factorization at every step (measured 3e-13 and 3e-12;
-/// over the whole t = 1000 of the main job r_o moved by 4e-11, against a
-/// time-discretisation error of 2e-5 at this dt).
+/// preconditioner to the relative residual `Reuse::default().tol` (1e-10),
+/// and its D solves theirs as a PCG preconditioner (to 1e-12); over 300
+/// steps of the default scene (k = 3, 24 x 4, dt = 0.1, the fast transient
+/// from lam1 = 0.499) the object centre stays within 1e-10 and D within
+/// 1e-9 of factorizations at every step (measured 2e-13 and 1e-11; over
+/// the whole t = 1000 of the main job the Stokes tolerance moved r_o by
+/// 4e-11 against 1e-13, and the time-discretisation error is 2e-5 at this
+/// dt).
 #[test]
-fn the_reused_stokes_factorization_follows_a_fresh_one_at_every_step() {
+fn reused_factorizations_follow_fresh_ones_at_every_step() {
     use activenem_sim::simulation::params_at;
     let sc = Scenario::from_file(&scenarios().join("default.toml"), &[]).unwrap();
     let run = |reuse: bool| {
         let mut sim = Simulation::new(sc.clone()).unwrap();
         if !reuse {
             sim.stepper.stokes.set_reuse(None);
+            sim.stepper.set_d_reuse(false);
         }
         let dt = sim.stepper.dt();
         let mut gmres = 0;
@@ -278,17 +286,31 @@ fn the_reused_stokes_factorization_follows_a_fresh_one_at_every_step() {
             sim.stepper.advance(&p, d_t).unwrap();
             gmres += sim.stepper.stokes.last_iterations();
         }
-        (sim.stepper.state.clone(), gmres)
+        let t = sim.stepper.timings();
+        (
+            sim.stepper.state.clone(),
+            gmres,
+            t.d_iterations,
+            t.d_refactors,
+        )
     };
-    let ((a, its), (b, none)) = (run(true), run(false));
-    assert_eq!(none, 0, "without reuse every solve factors");
+    let ((a, its, pcg, _), (b, none, pcg_none, refac)) = (run(true), run(false));
+    assert_eq!(
+        (none, pcg_none),
+        (0, 0.0),
+        "without reuse every solve factors"
+    );
+    assert_eq!(refac, 300.0);
     assert!(its > 300, "GMRES ran on most steps ({its} iterations)");
+    assert!(pcg > 300.0, "PCG ran on most steps ({pcg} iterations)");
     let dx = (a.x_o[0] - b.x_o[0]).hypot(a.x_o[1] - b.x_o[1]);
     let dd =
         a.d.iter()
             .zip(&b.d)
             .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
-    println!("{its} GMRES iterations in 300 steps; |dx_o| = {dx:.2e}, max |dD| = {dd:.2e}");
+    println!(
+        "{its} GMRES and {pcg} PCG iterations in 300 steps; |dx_o| = {dx:.2e}, max |dD| = {dd:.2e}"
+    );
     assert!(dx < 1e-10, "object centre differs by {dx:.2e}");
     assert!(dd < 1e-9, "D differs by {dd:.2e}");
 }

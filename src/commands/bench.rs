@@ -44,7 +44,7 @@ fn ms(s: f64) -> f64 {
 fn print_row(r: &StepBenchRow) {
     let p = &r.parts;
     println!(
-        "{:>2} {:>4}x{:<2} {:>6} {:>6} {:>7.2} | {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>5.2} {:>6.3} | {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>6.2} | {:>6.3}",
+        "{:>2} {:>4}x{:<2} {:>6} {:>6} {:>7.2} | {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>5.2} {:>6.3} | {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>5.2} {:>6.3} | {:>6.3}",
         r.k,
         r.n_theta,
         r.n_r,
@@ -63,6 +63,8 @@ fn print_row(r: &StepBenchRow) {
         ms(p.d_assembly),
         ms(p.d_factor),
         ms(p.d_solve),
+        p.d_iterations,
+        p.d_refactors,
         ms(r.output),
     );
 }
@@ -77,7 +79,7 @@ pub fn bench_step_cmd(opts: &StepBenchOptions) -> anyhow::Result<ExitCode> {
         opts.steps
     );
     println!(
-        "{:>2} {:>7} {:>6} {:>6} {:>7} | {:>6} {:>6} {:>6} {:>6} {:>6} {:>5} {:>6} | {:>6} {:>6} {:>6} {:>6} {:>6} | {:>6}",
+        "{:>2} {:>7} {:>6} {:>6} {:>7} | {:>6} {:>6} {:>6} {:>6} {:>6} {:>5} {:>6} | {:>6} {:>6} {:>6} {:>6} {:>6} {:>5} {:>6} | {:>6}",
         "k",
         "mesh",
         "nodes",
@@ -95,6 +97,8 @@ pub fn bench_step_cmd(opts: &StepBenchOptions) -> anyhow::Result<ExitCode> {
         "D.asm",
         "D.fac",
         "D.sol",
+        "PCG",
+        "refac",
         "output"
     );
     for (k, nt, nr) in RESOLUTIONS {
@@ -103,7 +107,7 @@ pub fn bench_step_cmd(opts: &StepBenchOptions) -> anyhow::Result<ExitCode> {
         print_row(&row);
     }
     println!(
-        "DOFs: Stokes unknowns (velocity, 3 rigid, pressure) + D11 + D12. S.*: Stokes geometry, assembly (element data at the quadrature points; the matrix only on steps that factor), factorization, solve (GMRES on the matrix-free operator preconditioned by an older factorization, or triangular solves after a new one); GMRES: iterations per step; refac: fraction of steps that factored (ACTIVENEM_STOKES_REUSE=0 factors every step, to compare); D.*: explicit right-hand side, geometry, assembly, Cholesky, solves; output: frame through the MCAP writer amortised over the output interval."
+        "DOFs: Stokes unknowns (velocity, 3 rigid, pressure) + D11 + D12. S.*: Stokes geometry, assembly (element data at the quadrature points; the matrix only on steps that factor), factorization, solve (GMRES on the matrix-free operator preconditioned by an older factorization, or triangular solves after a new one); GMRES: iterations per step; refac: fraction of steps that factored (ACTIVENEM_STOKES_REUSE=0 factors every step, to compare); D.*: explicit right-hand side, geometry, assembly and Cholesky (only on steps that factor), solves (PCG preconditioned by an older Cholesky factorization, or triangular solves after a new one); PCG: iterations per step; refac: fraction of D solves that factored (ACTIVENEM_D_REUSE=0 factors every step); output: frame through the MCAP writer amortised over the output interval."
     );
     if opts.stability {
         println!();

@@ -217,6 +217,26 @@ impl Tabulation {
     pub fn nb(&self) -> usize {
         self.n1 * self.n1
     }
+
+    /// The tabulated tables `tables` (each `[q * nb + l]`, e.g. `&t.val`,
+    /// `&t.dxi`) stacked as the row blocks of one column-major
+    /// `(tables.len() nq^2) x nb` matrix: column `l` holds basis function
+    /// `l` at every point, table after table (the reference operator of a
+    /// GEMM over all elements).
+    pub fn stacked(&self, tables: &[&[f64]]) -> Vec<f64> {
+        let nb = self.nb();
+        let nq2 = self.nq * self.nq;
+        let rows = tables.len() * nq2;
+        let mut out = vec![0.0; rows * nb];
+        for l in 0..nb {
+            for (t, table) in tables.iter().enumerate() {
+                for q in 0..nq2 {
+                    out[l * rows + t * nq2 + q] = table[q * nb + l];
+                }
+            }
+        }
+        out
+    }
 }
 
 /// Geometry of one element at its quadrature points: position, inverse

@@ -45,8 +45,8 @@ mod stepper;
 pub use initial::{InitialField, director_angle, initial_d, random_modes};
 pub use operator::{DOperator, OperatorError, QuadGeometry};
 pub use stepper::{
-    FlowOutput, PreconditionerSource, State, StepError, StepParams, StepTimings, Stepper,
-    StokesMemory,
+    DPreconditioner, FlowOutput, PreconditionerSource, State, StepError, StepParams, StepTimings,
+    Stepper, StokesMemory,
 };
 
 use crate::closure::{Closure, ClosureError, Sym2};

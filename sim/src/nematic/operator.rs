@@ -89,6 +89,9 @@ pub struct DOperator {
     factor_buf: MemBuffer,
     solve_buf: MemBuffer,
     factored: bool,
+    batch: DBatch,
+    /// PCG work vectors `r, z, p, q` (2n each).
+    pcg: [Vec<f64>; 4],
 }
 
 impl std::fmt::Debug for DOperator {
@@ -113,6 +116,7 @@ impl DOperator {
         let basis = Lagrange1d::gll(k);
         let (qx, _) = gauss_legendre(nq);
         let tab = Tabulation::new(&basis, &qx);
+        let tab_b = tab.clone();
         let nb = tab.nb();
         let n_el = mesh.n_elements();
         let n = mesh.n_nodes();
@@ -187,6 +191,8 @@ impl DOperator {
             factor_buf,
             solve_buf,
             factored: false,
+            batch: DBatch::new(&tab_b, n_el),
+            pcg: std::array::from_fn(|_| vec![0.0; 2 * n]),
         })
     }
 
@@ -359,6 +365,98 @@ impl DOperator {
         Ok(())
     }
 
+    /// `y = (c M + d K) x` for the two components `x = [x0 | x1]` on the
+    /// geometry `geom`, without the matrices (see [`DBatch`]).
+    pub fn apply_two(&mut self, geom: &QuadGeometry, c: f64, d: f64, x: &[f64], y: &mut [f64]) {
+        self.batch
+            .apply(&self.elements, self.n, &geom.records, c, d, x, y);
+    }
+
+    /// Solves `(c M + d K) X = B` for the two columns of `b` on the geometry
+    /// `geom` by preconditioned conjugate gradients, each column to the
+    /// relative residual `tol`, with the held Cholesky factorization (of
+    /// `c' M' + d' K'` on a nearby mesh) as the preconditioner, from the
+    /// guess in `x`. `Some(iterations)` with the solution in `x`, or `None`
+    /// when `max_iterations` did not reach `tol` (then `x` is not a
+    /// solution and the caller factors afresh).
+    #[allow(clippy::too_many_arguments)]
+    pub fn solve_two_pcg(
+        &mut self,
+        geom: &QuadGeometry,
+        c: f64,
+        d: f64,
+        b: &[f64],
+        x: &mut [f64],
+        tol: f64,
+        max_iterations: usize,
+    ) -> Result<Option<usize>, OperatorError> {
+        if !self.factored {
+            return Err(OperatorError("PCG before a factorization".into()));
+        }
+        let n = self.n;
+        let [mut r, mut z, mut p, mut q] = std::mem::take(&mut self.pcg);
+        // r = b - A x
+        self.apply_two(geom, c, d, x, &mut q);
+        for ((ri, &bi), &qi) in r.iter_mut().zip(b).zip(&q) {
+            *ri = bi - qi;
+        }
+        let norm2 = |v: &[f64]| -> [f64; 2] {
+            let (a, b) = v.split_at(n);
+            [dot(a, a), dot(b, b)]
+        };
+        let bn = norm2(b);
+        let done = |r: &[f64]| {
+            let rn = norm2(r);
+            (0..2).all(|j| rn[j] <= tol * tol * bn[j])
+        };
+        let mut out = None;
+        let mut rz = [0.0; 2];
+        for it in 0..=max_iterations {
+            if done(&r) {
+                out = Some(it);
+                break;
+            }
+            if it == max_iterations {
+                break;
+            }
+            z.copy_from_slice(&r);
+            self.solve_two(&mut z)?;
+            let rz_new = [dot(&r[..n], &z[..n]), dot(&r[n..], &z[n..])];
+            for j in 0..2 {
+                let beta = if it == 0 || rz[j] == 0.0 {
+                    0.0
+                } else {
+                    rz_new[j] / rz[j]
+                };
+                let (pj, zj) = (&mut p[j * n..(j + 1) * n], &z[j * n..(j + 1) * n]);
+                for (pi, &zi) in pj.iter_mut().zip(zj) {
+                    *pi = zi + beta * *pi;
+                }
+            }
+            rz = rz_new;
+            self.apply_two(geom, c, d, &p, &mut q);
+            for j in 0..2 {
+                let s = j * n..(j + 1) * n;
+                let pq = dot(&p[s.clone()], &q[s.clone()]);
+                // a column already solved exactly has r = 0, so rz = 0
+                let alpha = if pq > 0.0 { rz[j] / pq } else { 0.0 };
+                for ((xi, ri), (&pi, &qi)) in x[s.clone()]
+                    .iter_mut()
+                    .zip(&mut r[s.clone()])
+                    .zip(p[s.clone()].iter().zip(&q[s]))
+                {
+                    *xi += alpha * pi;
+                    *ri -= alpha * qi;
+                }
+            }
+        }
+        self.pcg = [r, z, p, q];
+        if x.iter().any(|v| !v.is_finite()) {
+            return Ok(None);
+        }
+        Ok(out)
+    }
+
     /// Assembles `b_i = int phi_i F` from `F` at the quadrature points
     /// (`f`: 2 per point) into `out` (`[b11 | b12]`, 2n), parallel element
     /// kernels into `scratch` (`2 nb` per element), sequential scatter.
@@ -408,4 +506,103 @@ const D_GROUPS: usize = 8;
 /// Scratch per group: `w V`, `G`, `w G`.
 fn d_scratch_len(nb: usize, nq2: usize) -> usize {
     5 * nb * nq2
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// `c M + d K` applied without the matrices, batched over all elements:
+/// with `B = [V; D_xi; D_eta]` (`3 nq2 x nb`: the basis values and
+/// reference derivatives at the points), `G = B U` for the local vectors
+/// of every element and component (`U`, `nb x 2 n_e`), then per point
+/// `c w u` and `d w J^-1 J^-T` applied to the reference gradient, then
+/// `Y = B^T G`: two GEMMs and a pass over the points.
+struct DBatch {
+    nb: usize,
+    nq2: usize,
+    b_ref: Vec<f64>,
+    u: Vec<f64>,
+    g: Vec<f64>,
+    y: Vec<f64>,
+}
+
+impl DBatch {
+    fn new(tab: &Tabulation, ne: usize) -> Self {
+        let nb = tab.nb();
+        let nq2 = tab.nq * tab.nq;
+        let b_ref = tab.stacked(&[&tab.val, &tab.dxi, &tab.deta]);
+        Self {
+            nb,
+            nq2,
+            b_ref,
+            u: vec![0.0; nb * 2 * ne],
+            g: vec![0.0; 3 * nq2 * 2 * ne],
+            y: vec![0.0; nb * 2 * ne],
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn apply(
+        &mut self,
+        elements: &[u32],
+        n: usize,
+        records: &[f64],
+        c: f64,
+        d: f64,
+        x: &[f64],
+        out: &mut [f64],
+    ) {
+        let (nb, nq2) = (self.nb, self.nq2);
+        let ne = elements.len() / nb;
+        for (e, conn) in elements.chunks_exact(nb).enumerate() {
+            for comp in 0..2 {
+                let col = &mut self.u[(2 * e + comp) * nb..(2 * e + comp + 1) * nb];
+                for (u, &i) in col.iter_mut().zip(conn) {
+                    *u = x[comp * n + i as usize];
+                }
+            }
+        }
+        let b = MatRef::from_column_major_slice(&self.b_ref, 3 * nq2, nb);
+        matmul(
+            MatMut::from_column_major_slice_mut(&mut self.g, 3 * nq2, 2 * ne),
+            Accum::Replace,
+            b,
+            MatRef::from_column_major_slice(&self.u, nb, 2 * ne),
+            1.0,
+            Par::Seq,
+        );
+        for (col, gc) in self.g.chunks_exact_mut(3 * nq2).enumerate() {
+            let e = col / 2;
+            let (val, rest) = gc.split_at_mut(nq2);
+            let (ga, gb) = rest.split_at_mut(nq2);
+            let rec = &records[e * nq2 * GEOM_STRIDE..(e + 1) * nq2 * GEOM_STRIDE];
+            for (q, g) in rec.chunks_exact(GEOM_STRIDE).enumerate() {
+                let w = g[6];
+                let gx = g[2] * ga[q] + g[4] * gb[q];
+                let gy = g[3] * ga[q] + g[5] * gb[q];
+                let (gx, gy) = (d * w * gx, d * w * gy);
+                val[q] *= c * w;
+                ga[q] = g[2] * gx + g[3] * gy;
+                gb[q] = g[4] * gx + g[5] * gy;
+            }
+        }
+        matmul(
+            MatMut::from_column_major_slice_mut(&mut self.y, nb, 2 * ne),
+            Accum::Replace,
+            b.transpose(),
+            MatRef::from_column_major_slice(&self.g, 3 * nq2, 2 * ne),
+            1.0,
+            Par::Seq,
+        );
+        out.fill(0.0);
+        for (e, conn) in elements.chunks_exact(nb).enumerate() {
+            for comp in 0..2 {
+                let col = &self.y[(2 * e + comp) * nb..(2 * e + comp + 1) * nb];
+                for (&y, &i) in col.iter().zip(conn) {
+                    out[comp * n + i as usize] += y;
+                }
+            }
+        }
+    }
 }

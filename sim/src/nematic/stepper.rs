@@ -160,6 +160,11 @@ pub struct StepTimings {
     pub stokes_refactors: f64,
     /// GMRES iterations of the Stokes solves; a count, not seconds.
     pub gmres_iterations: f64,
+    /// PCG iterations of the D solves (zero on the steps that factor); a
+    /// count, not seconds.
+    pub d_iterations: f64,
+    /// D solves that factored; a count, not seconds.
+    pub d_refactors: f64,
 }
 
 impl StepTimings {
@@ -180,6 +185,8 @@ impl StepTimings {
             d_solve: self.d_solve * f,
             stokes_refactors: self.stokes_refactors * f,
             gmres_iterations: self.gmres_iterations * f,
+            d_iterations: self.d_iterations * f,
+            d_refactors: self.d_refactors * f,
         }
     }
 
@@ -246,6 +253,43 @@ pub struct Stepper {
     pre: PreconditionerSource,
     /// A restored checkpoint's flow solution for the current level.
     pending: Option<StokesMemory>,
+    /// What the held Cholesky factorization of the D system was factored
+    /// from, and its age in solves (`None`: the next D solve factors).
+    d_pre: Option<DPreconditioner>,
+    /// Whether the D solves reuse an older factorization (PCG).
+    d_reuse: bool,
+    /// The PCG guess and solution of the D system, both components.
+    d_guess: Vec<f64>,
+    /// `M comb` on the new mesh, both components.
+    mcomb: Vec<f64>,
+}
+
+/// The input of the D system's preconditioning factorization: the object
+/// centre of its mesh, `c` and `d` of `c M + d K`, and how many solves it
+/// has preconditioned.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DPreconditioner {
+    /// Object centre of the factored mesh.
+    pub x_o: Vec2,
+    /// The mass coefficient (`1.5 / dt` in SBDF2, `1 / dt` at the start).
+    pub c: f64,
+    /// The diffusion coefficient `d_T`.
+    pub d: f64,
+    /// Solves since the factorization.
+    pub age: u64,
+}
+
+/// Most D solves one factorization preconditions.
+const D_MAX_AGE: u64 = 200;
+/// Most PCG iterations before the D system is factored afresh.
+const D_MAX_ITERATIONS: usize = 10;
+/// Relative residual the D system's PCG reaches, per component.
+const D_TOL: f64 = 1e-12;
+
+/// Whether the D solves reuse an older factorization: yes, unless
+/// `ACTIVENEM_D_REUSE=0` (a factorization every step, to compare).
+fn d_reuse() -> bool {
+    std::env::var("ACTIVENEM_D_REUSE").as_deref() != Ok("0")
 }
 
 /// The input of the Stokes matrix the preconditioning factorization was
@@ -354,6 +398,10 @@ impl Stepper {
                 beta: 0.0,
             },
             pending: None,
+            d_pre: None,
+            d_reuse: d_reuse(),
+            d_guess: vec![0.0; 2 * n],
+            mcomb: vec![0.0; 2 * n],
             mesh,
         })
     }
@@ -401,8 +449,9 @@ impl Stepper {
         self.state = state;
         self.flow = None;
         self.pending = None;
-        // without a restored memory the next solve factors afresh
+        // without a restored memory the next solves factor afresh
         self.stokes.forget_memory();
+        self.d_pre = None;
         Ok(())
     }
 
@@ -593,10 +642,9 @@ impl Stepper {
         // implicit diffusion on the mesh at level n + 1
         self.geom_next.update(&self.mesh, x_next);
         self.timings.d_geometry += lap(&mut t0);
-        self.op.assemble(&self.geom_next);
-        self.timings.d_assembly += lap(&mut t0);
         // rhs = M^(n+1) (2 D^n - D^(n-1) / 2) / dt + 2 b^n - b^(n-1)
-        // (BDF1 start: M^(n+1) D^n / dt + b^n), both components in one pass.
+        // (BDF1 start: M^(n+1) D^n / dt + b^n): here the explicit part and
+        // `comb`, the argument of M^(n+1).
         let c0 = if st.has_prev { 1.5 } else { 1.0 };
         if st.has_prev {
             for (((c, &dn), &dp), (r, (&bn, &bp))) in self
@@ -620,12 +668,7 @@ impl Stepper {
                 *r = bn;
             }
         }
-        self.op.mass_mul_add_two(&self.comb, &mut self.rhs);
-        let t_rhs = lap(&mut t0);
-        self.op.factor(c0 / dt, d_t_next)?;
-        self.timings.d_factor += lap(&mut t0);
-        self.op.solve_two(&mut self.rhs)?;
-        self.timings.d_solve += t_rhs + lap(&mut t0);
+        self.solve_d(x_next, c0 / dt, d_t_next, &mut t0)?;
         self.timings.steps += 1;
 
         // shift levels
@@ -643,5 +686,95 @@ impl Stepper {
         std::mem::swap(&mut self.geom, &mut self.geom_next);
         self.flow = None;
         Ok(())
+    }
+
+    /// Solves the D system of the step into `self.rhs` (its explicit part
+    /// on entry), with `comb` the argument of the mass matrix: by PCG
+    /// preconditioned with the held factorization when that may be reused
+    /// and converges, otherwise assembling and factoring on the new mesh.
+    fn solve_d(&mut self, x_next: Vec2, c: f64, d: f64, t0: &mut Instant) -> Result<(), StepError> {
+        let reuse = self.d_reuse && matches!(self.d_pre, Some(p) if p.age < D_MAX_AGE && p.c == c);
+        if reuse {
+            // rhs += M^(n+1) comb, without the matrix
+            let (mc, guess) = (&mut self.mcomb, &mut self.d_guess);
+            self.op.apply_two(&self.geom_next, 1.0, 0.0, &self.comb, mc);
+            for (r, &m) in self.rhs.iter_mut().zip(mc.iter()) {
+                *r += m;
+            }
+            // guess: 2 D^n - D^(n-1) (or D^n)
+            let st = &self.state;
+            if st.has_prev {
+                for ((g, &a), &b) in guess.iter_mut().zip(&st.d).zip(&st.d_prev) {
+                    *g = 2.0 * a - b;
+                }
+            } else {
+                guess.copy_from_slice(&st.d);
+            }
+            let done = self.op.solve_two_pcg(
+                &self.geom_next,
+                c,
+                d,
+                &self.rhs,
+                guess,
+                D_TOL,
+                D_MAX_ITERATIONS,
+            )?;
+            if let Some(its) = done {
+                self.timings.d_iterations += its as f64;
+                self.rhs.copy_from_slice(&self.d_guess);
+                if let Some(p) = &mut self.d_pre {
+                    p.age += 1;
+                }
+                self.timings.d_solve += lap(t0);
+                return Ok(());
+            }
+            // not converged: factor on the new mesh (the rhs is complete)
+            self.timings.d_solve += lap(t0);
+            self.op.assemble(&self.geom_next);
+            self.timings.d_assembly += lap(t0);
+        } else {
+            self.op.assemble(&self.geom_next);
+            self.timings.d_assembly += lap(t0);
+            self.op.mass_mul_add_two(&self.comb, &mut self.rhs);
+            self.timings.d_solve += lap(t0);
+        }
+        self.op.factor(c, d)?;
+        self.timings.d_refactors += 1.0;
+        self.d_pre = Some(DPreconditioner {
+            x_o: x_next,
+            c,
+            d,
+            age: 0,
+        });
+        self.timings.d_factor += lap(t0);
+        self.op.solve_two(&mut self.rhs)?;
+        self.timings.d_solve += lap(t0);
+        Ok(())
+    }
+
+    /// What the D system's held factorization was factored from (for a
+    /// checkpoint; `None` when none is held).
+    pub fn d_preconditioner(&self) -> Option<DPreconditioner> {
+        self.d_pre
+    }
+
+    /// Factors the D system's preconditioner again from a checkpoint's
+    /// record (after [`Stepper::set_state`]), so the resumed run solves
+    /// exactly as the uninterrupted one.
+    pub fn restore_d_preconditioner(&mut self, p: DPreconditioner) -> Result<(), StepError> {
+        self.geom_next.update(&self.mesh, p.x_o);
+        self.op.assemble(&self.geom_next);
+        self.op.factor(p.c, p.d)?;
+        self.d_pre = Some(p);
+        Ok(())
+    }
+
+    /// Turns the D system's reuse of older factorizations on or off (on by
+    /// default unless `ACTIVENEM_D_REUSE=0`).
+    pub fn set_d_reuse(&mut self, on: bool) {
+        self.d_reuse = on;
+        if !on {
+            self.d_pre = None;
+        }
     }
 }

@@ -16,8 +16,8 @@ pub use writers::{McapWriter, MemoryWriter, Writer};
 use crate::geometry::Container;
 use crate::mesh::Mesh;
 use crate::nematic::{
-    FlowOutput, InitialField, PreconditionerSource, State, StepError, StepParams, Stepper,
-    StokesMemory, initial_d,
+    DPreconditioner, FlowOutput, InitialField, PreconditionerSource, State, StepError, StepParams,
+    Stepper, StokesMemory, initial_d,
 };
 use crate::stokes::RigidDof;
 use activenem_schemas::proto;
@@ -243,6 +243,10 @@ impl Simulation {
                 scalars.push(arr("stokes_pre_age", &[*age as f64]));
             }
         }
+        // What the D system's preconditioner was factored from.
+        if let Some(p) = self.stepper.d_preconditioner() {
+            scalars.push(arr("d_pre", &[p.x_o[0], p.x_o[1], p.c, p.d, p.age as f64]));
+        }
         proto::Checkpoint {
             t: st.t,
             step: st.step,
@@ -316,6 +320,20 @@ impl Simulation {
             };
             self.stepper
                 .restore_stokes_memory(m)
+                .map_err(|e| SimError::Checkpoint(e.to_string()))?;
+        }
+        // Checkpoints without it: the resumed run factors at its first step.
+        if let Ok(v) = get(&c.scalars, "d_pre") {
+            let [x, y, cc, d, age]: [f64; 5] = v
+                .try_into()
+                .map_err(|_| SimError::Checkpoint("`d_pre` is not a 5-vector".into()))?;
+            self.stepper
+                .restore_d_preconditioner(DPreconditioner {
+                    x_o: [x, y],
+                    c: cc,
+                    d,
+                    age: age as u64,
+                })
                 .map_err(|e| SimError::Checkpoint(e.to_string()))?;
         }
         Ok(())

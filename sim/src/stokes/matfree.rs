@@ -55,19 +55,8 @@ impl BatchWork {
         let nbv = tv.n1 * tv.n1;
         let nbp = tp.n1 * tp.n1;
         let nq2 = tv.nq * tv.nq;
-        let mut a_ref = vec![0.0; 2 * nq2 * nbv];
-        for l in 0..nbv {
-            for q in 0..nq2 {
-                a_ref[l * 2 * nq2 + q] = tv.dxi[q * nbv + l];
-                a_ref[l * 2 * nq2 + nq2 + q] = tv.deta[q * nbv + l];
-            }
-        }
-        let mut psi = vec![0.0; nq2 * nbp];
-        for m in 0..nbp {
-            for q in 0..nq2 {
-                psi[m * nq2 + q] = tp.val[q * nbp + m];
-            }
-        }
+        let a_ref = tv.stacked(&[&tv.dxi, &tv.deta]);
+        let psi = tp.stacked(&[&tp.val]);
         Self {
             nbv,
             nbp,
