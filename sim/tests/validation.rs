@@ -18,9 +18,9 @@ use std::path::PathBuf;
 /// paper says t = 2, MODEL.md explains why ~10 is expected), the object
 /// overshoots to r_o ~ 0.92 and settles at r_eq = 0.855 +- 0.005 with m_o = +1.
 ///
-/// Run time: about 3 minutes on the 2-core development machine
-/// (15,000 steps; 18 minutes at dt = 0.02 before the supernodal
-/// factorization).
+/// Run time: 52 s on the 2-core development machine (15,000 steps,
+/// 2026-12-15; 85 s before the batched matrix-free operators, 18 minutes at
+/// dt = 0.02 before the supernodal factorization).
 #[test]
 #[ignore]
 fn the_fixed_point_of_the_paper() {
@@ -115,8 +115,9 @@ fn window_stats(f: &[(f64, f64)], t0: f64, t1: f64) -> (f64, f64) {
 /// free object, and decaying to a constant); m_o = +1 and no defects
 /// throughout; max lam1 0.098 at the end.
 ///
-/// Run time: about 14 minutes (75,000 steps; this and the r_o = 0.86 test
-/// together took 834 s on the 2-core machine, 2026-12-15).
+/// Run time: about 4 minutes (75,000 steps; this and the r_o = 0.86 test
+/// together took 365 s on the 2-core machine, 2026-12-15, 834 s before the
+/// batched matrix-free operators).
 #[test]
 #[ignore]
 fn held_at_0_85_the_radial_state_is_steady() {
@@ -142,7 +143,7 @@ fn held_at_0_85_the_radial_state_is_steady() {
 /// 0.85 run stays positive. The test's own run to t = 1000: +2.539 over
 /// [200, 400), first negative at t = 577, minimum -14.04.
 ///
-/// Run time: about 10 minutes (50,000 steps).
+/// Run time: about 2 minutes (50,000 steps).
 #[test]
 #[ignore]
 fn held_at_0_86_the_radial_state_does_not_hold() {

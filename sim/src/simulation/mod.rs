@@ -407,8 +407,15 @@ impl Simulation {
     /// Runs to the end (or a stop criterion), calling `progress` after every
     /// step. Writers are finished in every case, so what was written stays
     /// readable; a failed step returns its error after that.
-    pub fn run(&mut self, mut progress: impl FnMut(&Progress)) -> Result<Ending, SimError> {
-        let result = self.run_inner(&mut progress);
+    ///
+    /// The steps run on a rayon worker thread (the caller's thread if it is
+    /// one, as in `activenem`): a parallel loop started there runs on it and
+    /// the other workers, instead of putting the calling thread to sleep and
+    /// waking it at every loop (measured with `perf stat` over 1,000 steps
+    /// of the default scene: 260 context switches per step from the main
+    /// thread, 6 from a worker, and 4.6 against 4.1 s).
+    pub fn run(&mut self, mut progress: impl FnMut(&Progress) + Send) -> Result<Ending, SimError> {
+        let result = rayon::scope(|_| self.run_inner(&mut progress));
         let finish: Result<(), SimError> = self
             .writers
             .iter_mut()

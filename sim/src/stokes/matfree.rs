@@ -34,6 +34,10 @@ pub(super) struct BatchWork {
     a_ref: Vec<f64>,
     /// `Psi`, column-major `nq2 x nbp`.
     psi: Vec<f64>,
+    /// The velocity basis values `V`, column-major `nq2 x nbv`.
+    v_ref: Vec<f64>,
+    /// `V U`: velocity values at the points (`nq2 x 2 n_e`).
+    uval: Vec<f64>,
     /// Velocities, column `2 e + c` (`nbv x 2 n_e`).
     u: Vec<f64>,
     /// Pressures, column `e` (`nbp x n_e`).
@@ -57,18 +61,101 @@ impl BatchWork {
         let nq2 = tv.nq * tv.nq;
         let a_ref = tv.stacked(&[&tv.dxi, &tv.deta]);
         let psi = tp.stacked(&[&tp.val]);
+        let v_ref = tv.stacked(&[&tv.val]);
         Self {
             nbv,
             nbp,
             nq2,
             a_ref,
             psi,
+            v_ref,
+            uval: vec![0.0; nq2 * 2 * ne],
             u: vec![0.0; nbv * 2 * ne],
             xp: vec![0.0; nbp * ne],
             g: vec![0.0; 2 * nq2 * 2 * ne],
             pv: vec![0.0; nq2 * ne],
             y: vec![0.0; nbv * 2 * ne],
             yp: vec![0.0; nbp * ne],
+        }
+    }
+
+    /// Sets element `e`'s local vectors: velocity `ue` (`2 l + c`) and
+    /// pressure `pe`.
+    pub(super) fn set_element(&mut self, e: usize, ue: &[f64], pe: &[f64]) {
+        let (nbv, nbp) = (self.nbv, self.nbp);
+        for (l, u) in ue[..2 * nbv].chunks_exact(2).enumerate() {
+            self.u[2 * e * nbv + l] = u[0];
+            self.u[(2 * e + 1) * nbv + l] = u[1];
+        }
+        self.xp[e * nbp..(e + 1) * nbp].copy_from_slice(&pe[..nbp]);
+    }
+
+    /// From the local vectors set by [`BatchWork::set_element`], at every
+    /// point (`e nq2 + q`): the velocity (2 per point), the pressure, and
+    /// the velocity gradient (`[du_x/dx, du_x/dy, du_y/dx, du_y/dy]`), each
+    /// only if asked for; GEMMs with the reference tables, then the
+    /// geometry records.
+    pub(super) fn fields(
+        &mut self,
+        geom: &[f64],
+        u: Option<&mut [f64]>,
+        p: Option<&mut [f64]>,
+        grad: Option<&mut [f64]>,
+    ) {
+        let (nbv, nbp, nq2) = (self.nbv, self.nbp, self.nq2);
+        let ne = self.xp.len() / nbp;
+        let uref = MatRef::from_column_major_slice(&self.u, nbv, 2 * ne);
+        if let Some(u) = u {
+            matmul(
+                MatMut::from_column_major_slice_mut(&mut self.uval, nq2, 2 * ne),
+                Accum::Replace,
+                MatRef::from_column_major_slice(&self.v_ref, nq2, nbv),
+                uref,
+                1.0,
+                Par::Seq,
+            );
+            for e in 0..ne {
+                for q in 0..nq2 {
+                    let gq = e * nq2 + q;
+                    u[2 * gq] = self.uval[2 * e * nq2 + q];
+                    u[2 * gq + 1] = self.uval[(2 * e + 1) * nq2 + q];
+                }
+            }
+        }
+        if let Some(p) = p {
+            matmul(
+                MatMut::from_column_major_slice_mut(p, nq2, ne),
+                Accum::Replace,
+                MatRef::from_column_major_slice(&self.psi, nq2, nbp),
+                MatRef::from_column_major_slice(&self.xp, nbp, ne),
+                1.0,
+                Par::Seq,
+            );
+        }
+        if let Some(grad) = grad {
+            matmul(
+                MatMut::from_column_major_slice_mut(&mut self.g, 2 * nq2, 2 * ne),
+                Accum::Replace,
+                MatRef::from_column_major_slice(&self.a_ref, 2 * nq2, nbv),
+                uref,
+                1.0,
+                Par::Seq,
+            );
+            for e in 0..ne {
+                let gx = &self.g[2 * e * 2 * nq2..(2 * e + 1) * 2 * nq2];
+                let gy = &self.g[(2 * e + 1) * 2 * nq2..(2 * e + 2) * 2 * nq2];
+                for q in 0..nq2 {
+                    let gq = e * nq2 + q;
+                    let r = &geom[gq * GEOM_STRIDE..(gq + 1) * GEOM_STRIDE];
+                    let (ax, bx, ay, by) = (gx[q], gx[nq2 + q], gy[q], gy[nq2 + q]);
+                    grad[4 * gq..4 * gq + 4].copy_from_slice(&[
+                        r[2] * ax + r[4] * bx,
+                        r[3] * ax + r[5] * bx,
+                        r[2] * ay + r[4] * by,
+                        r[3] * ay + r[5] * by,
+                    ]);
+                }
+            }
         }
     }
 

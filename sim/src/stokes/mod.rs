@@ -1475,51 +1475,18 @@ impl StokesSolver {
     /// quadrature points: `u` (2 per point), `p` (1), `grad` (4: `G11, G12,
     /// G21, G22`, `G_ij = du_i/dx_j`). Any output may be omitted.
     pub fn fields_at_quadrature(
-        &self,
-        mut u: Option<&mut [f64]>,
-        mut p: Option<&mut [f64]>,
-        mut grad: Option<&mut [f64]>,
+        &mut self,
+        u: Option<&mut [f64]>,
+        p: Option<&mut [f64]>,
+        grad: Option<&mut [f64]>,
     ) {
-        let k = self.k;
-        let nbv = (k + 1) * (k + 1);
-        let nbp = k * k;
-        let nq2 = self.nq * self.nq;
         let mut ue = [0.0; 2 * MAX_NB];
         let mut pe = [0.0; MAX_NB];
         for e in 0..self.mesh.n_elements() {
             self.gather_element(e, &mut ue, &mut pe);
-            for q in 0..nq2 {
-                let gq = e * nq2 + q;
-                let g = &self.geom[gq * GEOM_STRIDE..(gq + 1) * GEOM_STRIDE];
-                let mut uu = [0.0; 2];
-                let mut gu = [0.0; 4];
-                for l in 0..nbv {
-                    let v = self.tab_v.val[q * nbv + l];
-                    let dxi = self.tab_v.dxi[q * nbv + l];
-                    let deta = self.tab_v.deta[q * nbv + l];
-                    let gx = g[2] * dxi + g[4] * deta;
-                    let gy = g[3] * dxi + g[5] * deta;
-                    for c in 0..2 {
-                        uu[c] += v * ue[2 * l + c];
-                        gu[2 * c] += gx * ue[2 * l + c];
-                        gu[2 * c + 1] += gy * ue[2 * l + c];
-                    }
-                }
-                if let Some(u) = u.as_deref_mut() {
-                    u[2 * gq..2 * gq + 2].copy_from_slice(&uu);
-                }
-                if let Some(grad) = grad.as_deref_mut() {
-                    grad[4 * gq..4 * gq + 4].copy_from_slice(&gu);
-                }
-                if let Some(p) = p.as_deref_mut() {
-                    let mut pp = 0.0;
-                    for m in 0..nbp {
-                        pp += self.tab_p.val[q * nbp + m] * pe[m];
-                    }
-                    p[gq] = pp;
-                }
-            }
+            self.batch.set_element(e, &ue, &pe);
         }
+        self.batch.fields(&self.geom, u, p, grad);
     }
 }
 
