@@ -79,6 +79,52 @@ impl BatchWork {
         }
     }
 
+    /// Subtracts `int sigma : grad v` (`sigma = [xx, xy, yy]` at every
+    /// point) from the velocity rows of every element's right-hand side
+    /// (the last `nfull` numbers of its `dl` of `edata`): per point the
+    /// weighted stress against the reference derivatives (`T`), then one
+    /// GEMM `A^T T`.
+    pub(super) fn subtract_stress(
+        &mut self,
+        geom: &[f64],
+        sigma: &[f64],
+        edata: &mut [f64],
+        dl: usize,
+        nfull: usize,
+    ) {
+        let (nbv, nq2) = (self.nbv, self.nq2);
+        let ne = self.y.len() / (2 * nbv);
+        for (col, gc) in self.g.chunks_exact_mut(2 * nq2).enumerate() {
+            let (e, c) = (col / 2, col % 2);
+            let (ta, tb) = gc.split_at_mut(nq2);
+            for q in 0..nq2 {
+                let gq = e * nq2 + q;
+                let r = &geom[gq * GEOM_STRIDE..(gq + 1) * GEOM_STRIDE];
+                let sg = &sigma[3 * gq..3 * gq + 3];
+                let w = r[6];
+                // row c of sigma: (xx, xy) or (xy, yy)
+                let (a0, a1) = (w * sg[c], w * sg[c + 1]);
+                ta[q] = r[2] * a0 + r[3] * a1;
+                tb[q] = r[4] * a0 + r[5] * a1;
+            }
+        }
+        matmul(
+            MatMut::from_column_major_slice_mut(&mut self.y, nbv, 2 * ne),
+            Accum::Replace,
+            MatRef::from_column_major_slice(&self.a_ref, 2 * nq2, nbv).transpose(),
+            MatRef::from_column_major_slice(&self.g, 2 * nq2, 2 * ne),
+            1.0,
+            Par::Seq,
+        );
+        for e in 0..ne {
+            let f = &mut edata[(e + 1) * dl - nfull..(e + 1) * dl];
+            for l in 0..nbv {
+                f[2 * l] -= self.y[2 * e * nbv + l];
+                f[2 * l + 1] -= self.y[(2 * e + 1) * nbv + l];
+            }
+        }
+    }
+
     /// Sets element `e`'s local vectors: velocity `ue` (`2 l + c`) and
     /// pressure `pe`.
     pub(super) fn set_element(&mut self, e: usize, ue: &[f64], pe: &[f64]) {

@@ -735,11 +735,14 @@ impl StokesSolver {
                         &geom[rng.start * GEOM_STRIDE..rng.end * GEOM_STRIDE],
                         forcing.beta,
                         forcing.s.map(|s| &s[rng.start * 5..rng.end * 5]),
-                        forcing.sigma_f.map(|s| &s[rng.start * 3..rng.end * 3]),
                         forcing.body.map(|s| &s[rng.start * 2..rng.end * 2]),
                         data,
                     );
                 });
+            if let Some(sg) = forcing.sigma_f {
+                self.batch
+                    .subtract_stress(geom, sg, &mut self.edata, dl, self.nfull);
+            }
         }
         let mask = Some(std::array::from_fn(|r| self.rigid[r].is_free()));
         if mask != self.assembled_mask {
@@ -1519,9 +1522,11 @@ fn physical_gradients(g: &[f64], dxi: &[f64], deta: &[f64], lx: &mut [f64], ly: 
 
 /// First stage of the element kernel: at every point the weighted
 /// viscosity `D = w (diag(2, 2, 1) + beta C)` in engineering-strain form
-/// (`d00, d01, d02, d11, d12, d22`), and the element right-hand side
-/// `-int sigma_f : grad v + int f . v` (local order velocity `2 l + c`,
-/// then pressure). Both the element matrix ([`matrix_kernel`]) and the
+/// (`d00, d01, d02, d11, d12, d22`), and the element right-hand side's
+/// body force part `int f . v` (local order velocity `2 l + c`, then
+/// pressure; the stress part `-int sigma_f : grad v` follows for all
+/// elements at once, [`matfree::BatchWork::subtract_stress`]). Both the
+/// element matrix ([`matrix_kernel`]) and the
 /// matrix-free operator ([`matfree`]) are built from it, with the
 /// geometry records and the reference tabulations.
 #[allow(clippy::too_many_arguments)]
@@ -1531,7 +1536,6 @@ fn prepare_kernel(
     geom: &[f64],
     beta: f64,
     s: Option<&[f64]>,
-    sigma: Option<&[f64]>,
     body: Option<&[f64]>,
     data: &mut [f64],
 ) {
@@ -1539,9 +1543,6 @@ fn prepare_kernel(
     let nq2 = tv.nq * tv.nq;
     let (dq, f) = data.split_at_mut(6 * nq2);
     f.fill(0.0);
-    let mut lx = [0.0; MAX_NB];
-    let mut ly = [0.0; MAX_NB];
-    let (lx, ly) = (&mut lx[..nbv], &mut ly[..nbv]);
     for q in 0..nq2 {
         let g = &geom[q * GEOM_STRIDE..(q + 1) * GEOM_STRIDE];
         let w = g[6];
@@ -1562,22 +1563,6 @@ fn prepare_kernel(
         }
         dq[6 * q..6 * q + 6]
             .copy_from_slice(&[d[0][0], d[0][1], d[0][2], d[1][1], d[1][2], d[2][2]]);
-        if let Some(sg) = sigma {
-            physical_gradients(
-                g,
-                &tv.dxi[q * nbv..(q + 1) * nbv],
-                &tv.deta[q * nbv..(q + 1) * nbv],
-                lx,
-                ly,
-            );
-            let sg = &sg[q * 3..q * 3 + 3];
-            let (a0, a1, a2) = (w * sg[0], w * sg[1], w * sg[2]);
-            for l in 0..nbv {
-                let (x, y) = (lx[l], ly[l]);
-                f[2 * l] -= a0 * x + a1 * y;
-                f[2 * l + 1] -= a1 * x + a2 * y;
-            }
-        }
         if let Some(bf) = body {
             let bf = &bf[q * 2..q * 2 + 2];
             for l in 0..nbv {
