@@ -164,7 +164,7 @@ impl DOperator {
         let perm = PermutedLower::new(n, &col_ptr, &row_idx, false)
             .map_err(|e| OperatorError(format!("AMD order: {e}")))?;
         let symbolic = perm
-            .analyse()
+            .analyse(d_threshold())
             .map_err(|e| OperatorError(format!("symbolic Cholesky: {e}")))?;
         let l_values = vec![0.0; symbolic.len_val()];
         let factor_buf = MemBuffer::new(
@@ -506,6 +506,18 @@ const D_GROUPS: usize = 8;
 /// Scratch per group: `w V`, `G`, `w G`.
 fn d_scratch_len(nb: usize, nq2: usize) -> usize {
     5 * nb * nq2
+}
+
+/// Simplicial Cholesky for the D system: its PCG makes three two-column
+/// triangular solves per step: the D solves took 0.42 to 0.52 ms per step
+/// against 0.54 to 0.61 supernodal (`activenem bench step`, k = 3 on
+/// 24 x 4, three runs back to back).
+/// With `ACTIVENEM_SUPERNODAL` set, what it says for both systems.
+fn d_threshold() -> faer::sparse::linalg::SupernodalThreshold {
+    match std::env::var_os("ACTIVENEM_SUPERNODAL") {
+        Some(_) => crate::stokes::supernodal_threshold(),
+        None => faer::sparse::linalg::SupernodalThreshold::FORCE_SIMPLICIAL,
+    }
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {

@@ -44,7 +44,8 @@ pub(crate) struct LdltState {
 /// heuristic) picks the simplicial one for our high-order matrices, which
 /// `activenem bench step` measured 4x slower (5.9 ms against 1.4 ms for the
 /// Stokes LDL^T at k = 3, 24 x 4). `ACTIVENEM_SUPERNODAL=0` forces the
-/// simplicial one, `auto` faer's choice, to compare.
+/// simplicial one, `auto` faer's choice, to compare (for the D system too,
+/// which is otherwise simplicial).
 pub fn supernodal_threshold() -> SupernodalThreshold {
     match std::env::var("ACTIVENEM_SUPERNODAL").as_deref() {
         Ok("0") => SupernodalThreshold::FORCE_SIMPLICIAL,
@@ -159,8 +160,12 @@ impl PermutedLower {
     /// Symbolic Cholesky of the permuted pattern (identity order, so the
     /// numeric factorization permutes nothing). faer's symbolic phase reads
     /// an identity-ordered input as the upper triangle, so it is given the
-    /// transpose of the stored lower one.
-    pub(crate) fn analyse(&self) -> Result<SymbolicCholesky<usize>, String> {
+    /// transpose of the stored lower one. Supernodal or simplicial as
+    /// `threshold` says.
+    pub(crate) fn analyse(
+        &self,
+        threshold: SupernodalThreshold,
+    ) -> Result<SymbolicCholesky<usize>, String> {
         let lower = self.symbolic();
         let mut cols: Vec<Vec<usize>> = vec![Vec::new(); self.n];
         for c in 0..self.n {
@@ -182,7 +187,7 @@ impl PermutedLower {
             Side::Upper,
             SymmetricOrdering::Identity,
             CholeskySymbolicParams {
-                supernodal_flop_ratio_threshold: supernodal_threshold(),
+                supernodal_flop_ratio_threshold: threshold,
                 ..Default::default()
             },
         )
@@ -302,7 +307,7 @@ impl LdltState {
         signs: Vec<i8>,
     ) -> Result<Self, String> {
         let perm = PermutedLower::new(n, col_ptr, row_idx, true)?;
-        let symbolic = perm.analyse()?;
+        let symbolic = perm.analyse(supernodal_threshold())?;
         let factor_buf = MemBuffer::new(
             symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default()),
         );
