@@ -204,3 +204,46 @@ fn initial_noise_perturbs_the_angle_by_at_most_its_amplitude() {
         assert!((l - 0.2).abs() < 1e-12);
     }
 }
+
+/// A D the closure rejects at a quadrature point (one node with lam1 =
+/// -0.5 in a uniform lam1 = 0.4 field) is reported with where the point is:
+/// next to the bad node, at a point where the interpolated lam1 is indeed
+/// negative.
+#[test]
+fn a_closure_failure_says_where_the_quadrature_point_is() {
+    use activenem_sim::closure::{Bingham, ClosureError};
+    use activenem_sim::nematic::{DOperator, QuadFields, QuadGeometry, closure_at_quadrature};
+    let mesh = Mesh::new(Container::Circle { r: 2.0 }, 1.0, 3, 16, 3, 1.5).unwrap();
+    let (x_o, nq) = ([0.3, 0.1], 6);
+    let op = DOperator::new(&mesh, nq).unwrap();
+    let mut geom = QuadGeometry::new(&mesh, nq);
+    geom.update(&mesh, x_o);
+    let (x, y) = mesh.node_positions(x_o);
+    let n = x.len();
+    let (mut d11, d12) = (vec![0.6; n], vec![0.0; n]);
+    let bad = n / 2 + 4;
+    d11[bad] = 1.5;
+    let mut fields = QuadFields::new(mesh.n_elements() * nq * nq, 1.0);
+    let err = closure_at_quadrature(
+        &Bingham::default(),
+        &op.tab,
+        &geom.records,
+        &op.elements,
+        &d11,
+        &d12,
+        &mut fields,
+    )
+    .unwrap_err();
+    let dist = (err.x - x[bad]).hypot(err.y - y[bad]);
+    println!(
+        "{err}; {dist:.3} from the bad node at ({:.3}, {:.3})",
+        x[bad], y[bad]
+    );
+    assert!(
+        matches!(err.error, ClosureError::NegativeLam1 { .. }),
+        "{err}"
+    );
+    // elements here are at most 0.8 by 0.4: the point is in one touching the node
+    assert!(dist < 0.9, "reported {dist} from the bad node");
+    assert!(err.to_string().contains("at (x, y) = ("), "{err}");
+}

@@ -92,11 +92,23 @@ impl QuadFields {
     }
 }
 
+/// The closure failed at the quadrature point `(x, y)`.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("{error} at (x, y) = ({x:.4}, {y:.4})")]
+pub struct ClosureAtPoint {
+    /// What the closure said.
+    pub error: ClosureError,
+    /// Where the point is.
+    pub x: f64,
+    /// Where the point is.
+    pub y: f64,
+}
+
 /// Interpolates nodal `D` to the quadrature points of every element and
 /// evaluates the closure there (warm-started from `out.b`). Parallel over
 /// elements without allocating; each point's result depends only on its own
 /// inputs, so the output is deterministic (on failure, which failing
-/// element is reported may vary).
+/// element is reported may vary). A failure says where the point is.
 pub fn closure_at_quadrature<C: Closure + Sync + ?Sized>(
     closure: &C,
     tab: &Tabulation,
@@ -105,7 +117,7 @@ pub fn closure_at_quadrature<C: Closure + Sync + ?Sized>(
     d11: &[f64],
     d12: &[f64],
     out: &mut QuadFields,
-) -> Result<(), ClosureError> {
+) -> Result<(), ClosureAtPoint> {
     use rayon::prelude::*;
     let nb = tab.nb();
     let nq2 = tab.nq * tab.nq;
@@ -143,7 +155,13 @@ pub fn closure_at_quadrature<C: Closure + Sync + ?Sized>(
                 gd[4 * q + 1] = gq[3] * a11 + gq[5] * b11;
                 gd[4 * q + 2] = gq[2] * a12 + gq[4] * b12;
                 gd[4 * q + 3] = gq[3] * a12 + gq[5] * b12;
-                let m = closure.eval(v11, v12, b[q])?;
+                let m = closure
+                    .eval(v11, v12, b[q])
+                    .map_err(|error| ClosureAtPoint {
+                        error,
+                        x: gq[0],
+                        y: gq[1],
+                    })?;
                 s[5 * q..5 * q + 5].copy_from_slice(&m.components());
                 c[2 * q] = m.dd_minus_sd.xx;
                 c[2 * q + 1] = m.dd_minus_sd.xy;

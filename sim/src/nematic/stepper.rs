@@ -20,9 +20,24 @@ use std::time::Instant;
 /// Why a step failed.
 #[derive(Debug, thiserror::Error)]
 pub enum StepError {
-    /// The closure rejected a D (lam1 left [0, 1/2], or NaN).
-    #[error("closure: {0}")]
-    Closure(#[from] ClosureError),
+    /// The closure rejected the D interpolated to a quadrature point (lam1
+    /// left [0, 1/2] beyond rounding, or NaN), with where the point is.
+    #[error(
+        "closure: {error} at the quadrature point (x, y) = ({x:.4}, {y:.4}), {from_object:.2e} from the object's surface and {from_wall:.2e} from the container wall"
+    )]
+    Closure {
+        /// What the closure said.
+        error: ClosureError,
+        /// Where the point is.
+        x: f64,
+        /// Where the point is.
+        y: f64,
+        /// Distance from the object's surface.
+        from_object: f64,
+        /// Distance from the container wall (along the ray from the
+        /// object centre).
+        from_wall: f64,
+    },
     /// The Stokes solve failed.
     #[error("Stokes: {0}")]
     Stokes(#[from] StokesError),
@@ -526,7 +541,20 @@ impl Stepper {
             d11,
             d12,
             &mut self.fields,
-        )?;
+        )
+        .map_err(|f| {
+            let x_o = self.state.x_o;
+            let (dx, dy) = (f.x - x_o[0], f.y - x_o[1]);
+            let rho = dx.hypot(dy);
+            let wall = self.mesh.container.ray_distance(x_o, [dx / rho, dy / rho]);
+            StepError::Closure {
+                error: f.error,
+                x: f.x,
+                y: f.y,
+                from_object: rho - self.mesh.radius,
+                from_wall: wall - rho,
+            }
+        })?;
         active_stress(&self.fields, p.alpha, p.beta, p.zeta, &mut self.sigma);
         self.timings.closure += lap(&mut t0);
         // The stepper's geometry at level n is the one Stokes needs (same

@@ -146,7 +146,7 @@ pub fn stability_trial(scenario: &Scenario, dt: f64, t_end: f64) -> Result<Trial
         match sim.stepper.advance(&p, d_t) {
             Ok(()) => {}
             Err(StepError::Unphysical { .. })
-            | Err(StepError::Closure(_))
+            | Err(StepError::Closure { .. })
             | Err(StepError::Operator(_))
             | Err(StepError::Stokes(_)) => return Ok(Trial::Unstable),
             Err(error) => {
