@@ -193,7 +193,7 @@ pub fn bench_stokes() -> anyhow::Result<ExitCode> {
         );
     }
     println!(
-        "total: assemble + factor + solve (every solve factors). reuse: one time step's solve as the stepper does it (element data, then GMRES on the matrix-free operator preconditioned by an older factorization, refactoring after 200 solves or 10 iterations), the mean over a run of 400 solves (fewer above 5,000 unknowns, at least 20) with the object moving (2e-4, 1e-4) and S growing by 0.1% per step, refactorizations included, with the mean GMRES iterations."
+        "total: assemble + factor + solve (every solve factors). reuse: one time step's solve as the stepper does it (element data, then GMRES on the matrix-free operator preconditioned by an older factorization, refactoring after 200 solves or 10 iterations), the mean over a run of 400 solves (fewer above 5,000 unknowns, at least 20) with the object moving 2e-4 per step along an arc of radius 0.02 and S oscillating by 10%, refactorizations included, with the mean GMRES iterations."
     );
     Ok(ExitCode::SUCCESS)
 }

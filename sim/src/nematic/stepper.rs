@@ -328,6 +328,8 @@ pub struct StokesMemory {
     pub solution: Vec<f64>,
     /// The one before it, if any.
     pub previous: Option<Vec<f64>>,
+    /// The one before that, if any.
+    pub older: Option<Vec<f64>>,
     /// Its relative residual.
     pub residual: f64,
     /// Its GMRES iterations.
@@ -477,6 +479,7 @@ impl Stepper {
         Some(StokesMemory {
             solution: self.stokes.solution().to_vec(),
             previous: self.stokes.previous_solution().map(<[f64]>::to_vec),
+            older: self.stokes.older_solution().map(<[f64]>::to_vec),
             residual: self.stokes.relative_residual(),
             iterations: self.stokes.last_iterations(),
             preconditioner: self
@@ -574,6 +577,7 @@ impl Stepper {
             self.stokes.accept_solution(
                 &m.solution,
                 m.previous.as_deref(),
+                m.older.as_deref(),
                 m.residual,
                 m.iterations,
             )?;

@@ -234,6 +234,9 @@ impl Simulation {
             if let Some(p) = &m.previous {
                 arrays.push(arr("stokes_previous_solution", p));
             }
+            if let Some(o) = &m.older {
+                arrays.push(arr("stokes_older_solution", o));
+            }
             scalars.push(arr("stokes_residual", &[m.residual]));
             scalars.push(arr("stokes_iterations", &[m.iterations as f64]));
             if let Some((src, age)) = &m.preconditioner {
@@ -314,6 +317,7 @@ impl Simulation {
             let m = StokesMemory {
                 solution: get(&c.arrays, "stokes_solution")?,
                 previous: get(&c.arrays, "stokes_previous_solution").ok(),
+                older: get(&c.arrays, "stokes_older_solution").ok(),
                 residual: one("stokes_residual")?,
                 iterations: one("stokes_iterations")? as usize,
                 preconditioner,

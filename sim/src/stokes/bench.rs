@@ -31,9 +31,9 @@ pub struct BenchRow {
     /// A time step's solve with [`crate::stokes::Reuse::default`]: element
     /// data plus GMRES on the matrix-free operator preconditioned by an
     /// older factorization, over a run of [`reuse_steps`] solves (the
-    /// object moving by (2e-4, 1e-4) and `S` growing by 0.1% of its start
-    /// per step), milliseconds per solve (mean, including the
-    /// refactorizations the reuse policy makes).
+    /// object moving 2e-4 per step along an arc of radius 0.02 and `S`
+    /// oscillating by 10% over 314 steps), milliseconds per solve (mean,
+    /// including the refactorizations the reuse policy makes).
     pub reuse_ms: f64,
     /// Mean GMRES iterations of those solves.
     pub reuse_iterations: f64,
@@ -112,7 +112,8 @@ pub fn bench_stokes(k: usize, n_theta: usize, n_r: usize, reps: usize) -> Result
     }
     let (residual, ldlt_fallbacks) = (s.relative_residual(), s.ldlt_fallbacks());
     // The time stepper's regime: reuse the factorization over a run of
-    // solves, the object moving and S changing a little every step, and
+    // solves, the object moving and S changing a little every step (not
+    // along a straight line: the quadratic GMRES start would be exact), and
     // factor afresh when Reuse::default says so (after 200 solves or 10
     // GMRES iterations): the mean includes those refactorizations.
     s.set_reuse(Some(super::Reuse::default()));
@@ -122,9 +123,12 @@ pub fn bench_stokes(k: usize, n_theta: usize, n_r: usize, reps: usize) -> Result
     let steps = reuse_steps(s.n_dofs());
     let t0 = Instant::now();
     for i in 1..=steps {
-        let x = [x0[0] + 2e-4 * i as f64, x0[1] + 1e-4 * i as f64];
+        // a smooth path that no low-order extrapolation follows exactly:
+        // an arc of radius 0.02 at 2e-4 per step, S oscillating by 10%
+        let a = 0.01 * i as f64;
+        let x = [x0[0] + 0.02 * a.sin(), x0[1] + 0.02 * (1.0 - a.cos())];
         s.set_position(x)?;
-        let amp = 1.0 + 1e-3 * i as f64;
+        let amp = 1.0 + 0.1 * (2.0 * a).sin();
         for (o, v) in svi.iter_mut().zip(&sv) {
             *o = amp * v;
         }

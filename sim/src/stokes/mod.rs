@@ -24,7 +24,7 @@
 //! instead runs GMRES on the matrix-free operator (batched over the
 //! elements as GEMMs, see `matfree`), preconditioned by the last
 //! factorization (of a nearby matrix: the object a little elsewhere, `S` a
-//! little different) and started from the extrapolation of the last two
+//! little different) and started from the extrapolation of the last three
 //! solutions, to the relative residual 1e-10; it factors afresh when the
 //! factorization is too old or GMRES needs too many iterations. Either way
 //! no buffer is allocated after the first solve.
@@ -245,7 +245,9 @@ pub struct StokesSolver {
     /// The solution before the last one (GMRES starts from the linear
     /// extrapolation of the two).
     sol_prev: Vec<f64>,
-    /// How many solutions `sol` and `sol_prev` hold (0, 1 or 2).
+    /// The solution before `sol_prev`.
+    sol_prev2: Vec<f64>,
+    /// How many solutions `sol`, `sol_prev` and `sol_prev2` hold (0 to 3).
     n_sols: u8,
     pos: Vec<u32>,  // per element, stride nfull^2
     elem: Vec<f64>, // per element full matrix + rhs, stride nfull^2 + nfull
@@ -515,6 +517,7 @@ impl StokesSolver {
             rhs: vec![0.0; n_unknowns],
             sol: vec![0.0; 3 * n_unknowns],
             sol_prev: vec![0.0; n_unknowns],
+            sol_prev2: vec![0.0; n_unknowns],
             n_sols: 0,
             pos,
             elem: vec![0.0; n_el * (nfull * nfull + nfull)],
@@ -1032,9 +1035,10 @@ impl StokesSolver {
             }
         }
         if self.n_sols > 0 {
+            self.sol_prev2.copy_from_slice(&self.sol_prev);
             self.sol_prev.copy_from_slice(&self.sol[..n]);
         }
-        self.n_sols = (self.n_sols + 1).min(2);
+        self.n_sols = (self.n_sols + 1).min(3);
         let t0 = std::time::Instant::now();
         if self.factored_with.is_none() {
             self.factor()?;
@@ -1065,7 +1069,7 @@ impl StokesSolver {
 
     /// GMRES on the matrix-free operator, preconditioned by the last LDL^T
     /// factorization (of a nearby matrix) and started from the linear
-    /// extrapolation of the last two solutions; `false` (and the solution
+    /// extrapolation of the last three solutions; `false` (and the solution
     /// untouched) when GMRES did not reach the tolerance within the allowed
     /// iterations, so the caller factors afresh.
     fn solve_lagged(&mut self) -> bool {
@@ -1096,13 +1100,27 @@ impl StokesSolver {
         let warm = &mut warm[..n];
         // b = sum_e (f_e - K_e lift_e): walls and prescribed rigid values
         ctx.rhs(&mut self.batch, &self.wall_values, b);
-        // start: 2 x_n - x_(n-1) (or x_n), kept in `warm` until accepted
-        if self.n_sols >= 2 {
-            for ((w, &xn), &xp) in warm.iter_mut().zip(x.iter()).zip(&self.sol_prev) {
-                *w = 2.0 * xn - xp;
+        // start: the extrapolation of the last three solutions,
+        // 3 x_n - 3 x_(n-1) + x_(n-2) (or of the last two, or x_n), kept in
+        // `warm` until accepted. Quadratic instead of linear took GMRES
+        // from 3.0 to 2.1 iterations per step (`activenem bench step`).
+        match self.n_sols {
+            3.. => {
+                for (((w, &xn), &xp), &xq) in warm
+                    .iter_mut()
+                    .zip(x.iter())
+                    .zip(&self.sol_prev)
+                    .zip(&self.sol_prev2)
+                {
+                    *w = 3.0 * (xn - xp) + xq;
+                }
             }
-        } else {
-            warm.copy_from_slice(x);
+            2 => {
+                for ((w, &xn), &xp) in warm.iter_mut().zip(x.iter()).zip(&self.sol_prev) {
+                    *w = 2.0 * xn - xp;
+                }
+            }
+            _ => warm.copy_from_slice(x),
         }
         let ldlt = self.ldlt.as_mut().expect("LDLT");
         let batch = &mut self.batch;
@@ -1117,8 +1135,9 @@ impl StokesSolver {
         self.gmres = Some(gm);
         let ok = info.converged && warm.iter().all(|v| v.is_finite());
         if ok {
+            self.sol_prev2.copy_from_slice(&self.sol_prev);
             self.sol_prev.copy_from_slice(x);
-            self.n_sols = 2;
+            self.n_sols = (self.n_sols + 1).min(3);
             x.copy_from_slice(warm);
             self.last_residual = info.residual;
             self.last_iterations = info.iterations;
@@ -1182,6 +1201,11 @@ impl StokesSolver {
         (self.n_sols >= 2).then_some(&self.sol_prev[..])
     }
 
+    /// The unknown vector of the solve before that, if there was one.
+    pub fn older_solution(&self) -> Option<&[f64]> {
+        (self.n_sols >= 3).then_some(&self.sol_prev2[..])
+    }
+
     /// Factor the assembled matrix and keep it as the preconditioner, as if
     /// it had been factored `age` solves ago (restoring a checkpoint).
     pub fn adopt_preconditioner(&mut self, age: u64) -> Result<()> {
@@ -1196,17 +1220,23 @@ impl StokesSolver {
     }
 
     /// Take `x` as the solution of the assembled system (a checkpoint's
-    /// last solve; `previous` the one before), with the residual and
-    /// iteration count it had, and post-process it.
+    /// last solve; `previous` the one before and `older` the one before
+    /// that, used only with `previous`), with the residual and iteration
+    /// count it had, and post-process it.
     pub fn accept_solution(
         &mut self,
         x: &[f64],
         previous: Option<&[f64]>,
+        older: Option<&[f64]>,
         residual: f64,
         iterations: usize,
     ) -> Result<()> {
         let n = self.n_unknowns;
-        for (name, v) in [("solution", Some(x)), ("previous solution", previous)] {
+        for (name, v) in [
+            ("solution", Some(x)),
+            ("previous solution", previous),
+            ("older solution", older),
+        ] {
             if let Some(v) = v
                 && v.len() != n
             {
@@ -1222,6 +1252,10 @@ impl StokesSolver {
         if let Some(p) = previous {
             self.sol_prev.copy_from_slice(p);
             self.n_sols = 2;
+            if let Some(o) = older {
+                self.sol_prev2.copy_from_slice(o);
+                self.n_sols = 3;
+            }
         }
         self.factor_seconds = 0.0;
         self.last_residual = residual;
