@@ -5,7 +5,7 @@
 use crate::fem::{GEOM_STRIDE, Lagrange1d, Tabulation, gauss_legendre};
 use crate::geometry::Vec2;
 use crate::mesh::Mesh;
-use crate::stokes::PermutedLower;
+use crate::stokes::{PermutedLower, dot};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::matmul::matmul;
 use faer::sparse::linalg::cholesky::{LltRef, SymbolicCholesky};
@@ -116,7 +116,6 @@ impl DOperator {
         let basis = Lagrange1d::gll(k);
         let (qx, _) = gauss_legendre(nq);
         let tab = Tabulation::new(&basis, &qx);
-        let tab_b = tab.clone();
         let nb = tab.nb();
         let n_el = mesh.n_elements();
         let n = mesh.n_nodes();
@@ -173,6 +172,7 @@ impl DOperator {
         let solve_buf = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(2, Par::Seq));
         let nnz = row_idx.len();
         let per_group = n_el.div_ceil(D_GROUPS);
+        let batch = DBatch::new(&tab, n_el);
         Ok(Self {
             tab,
             elements,
@@ -191,7 +191,7 @@ impl DOperator {
             factor_buf,
             solve_buf,
             factored: false,
-            batch: DBatch::new(&tab_b, n_el),
+            batch,
             pcg: std::array::from_fn(|_| vec![0.0; 2 * n]),
         })
     }
@@ -327,20 +327,6 @@ impl DOperator {
             }
             y0[j] += a0;
             y1[j] += a1;
-        }
-    }
-
-    /// `y += alpha K x`.
-    pub fn stiffness_mul_add(&self, alpha: f64, x: &[f64], y: &mut [f64]) {
-        for j in 0..self.n {
-            for p in self.col_ptr[j]..self.col_ptr[j + 1] {
-                let i = self.row_idx[p];
-                let a = alpha * self.stiff[p];
-                y[i] += a * x[j];
-                if i != j {
-                    y[j] += a * x[i];
-                }
-            }
         }
     }
 
@@ -518,10 +504,6 @@ fn d_threshold() -> faer::sparse::linalg::SupernodalThreshold {
         Some(_) => crate::stokes::supernodal_threshold(),
         None => faer::sparse::linalg::SupernodalThreshold::FORCE_SIMPLICIAL,
     }
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// `c M + d K` applied without the matrices, batched over all elements:

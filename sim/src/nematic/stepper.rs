@@ -223,7 +223,7 @@ impl StepTimings {
 /// The Stokes solver's reuse of factorizations: [`Reuse::default`], or none
 /// with `ACTIVENEM_STOKES_REUSE=0` (a factorization every step, to compare;
 /// the results differ at the GMRES tolerance: test
-/// `the_reused_stokes_factorization_follows_a_fresh_one_at_every_step`).
+/// `reused_factorizations_follow_fresh_ones_at_every_step`).
 fn stokes_reuse() -> Option<Reuse> {
     match std::env::var("ACTIVENEM_STOKES_REUSE").as_deref() {
         Ok("0") => None,

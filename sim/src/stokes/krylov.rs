@@ -30,7 +30,8 @@ pub(crate) struct GmresInfo {
     pub converged: bool,
 }
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+/// `sum a_i b_i` (also the D system's PCG).
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 

@@ -209,89 +209,37 @@ impl BatchWork {
     /// `xp` into `y`, `yp`, on one thread: split over two with
     /// `rayon::join` it took twice as long (measured).
     fn kernel(&mut self, geom: &[f64], edata: &[f64], dl: usize) {
-        let shared = Shared {
-            nbv: self.nbv,
-            nbp: self.nbp,
-            nq2: self.nq2,
-            a_ref: &self.a_ref,
-            psi: &self.psi,
-            geom,
-            edata,
-            dl,
-        };
-        shared.range(
-            0,
-            &self.u,
-            &self.xp,
-            &mut self.g,
-            &mut self.pv,
-            &mut self.y,
-            &mut self.yp,
-        );
-    }
-}
-
-/// What [`BatchWork::kernel`] reads.
-struct Shared<'a> {
-    nbv: usize,
-    nbp: usize,
-    nq2: usize,
-    a_ref: &'a [f64],
-    psi: &'a [f64],
-    geom: &'a [f64],
-    edata: &'a [f64],
-    dl: usize,
-}
-
-impl Shared<'_> {
-    /// The batched operator on the elements `e0..` whose columns are the
-    /// given slices.
-    #[allow(clippy::too_many_arguments)]
-    fn range(
-        &self,
-        e0: usize,
-        u: &[f64],
-        xp: &[f64],
-        g: &mut [f64],
-        pv: &mut [f64],
-        y: &mut [f64],
-        yp: &mut [f64],
-    ) {
         let (nbv, nbp, nq2) = (self.nbv, self.nbp, self.nq2);
-        let ne = xp.len() / nbp;
-        if ne == 0 {
-            return;
-        }
-        let a = MatRef::from_column_major_slice(self.a_ref, 2 * nq2, nbv);
-        let psi = MatRef::from_column_major_slice(self.psi, nq2, nbp);
+        let ne = self.xp.len() / nbp;
+        let a = MatRef::from_column_major_slice(&self.a_ref, 2 * nq2, nbv);
+        let psi = MatRef::from_column_major_slice(&self.psi, nq2, nbp);
         matmul(
-            MatMut::from_column_major_slice_mut(g, 2 * nq2, 2 * ne),
+            MatMut::from_column_major_slice_mut(&mut self.g, 2 * nq2, 2 * ne),
             Accum::Replace,
             a,
-            MatRef::from_column_major_slice(u, nbv, 2 * ne),
+            MatRef::from_column_major_slice(&self.u, nbv, 2 * ne),
             1.0,
             Par::Seq,
         );
         matmul(
-            MatMut::from_column_major_slice_mut(pv, nq2, ne),
+            MatMut::from_column_major_slice_mut(&mut self.pv, nq2, ne),
             Accum::Replace,
             psi,
-            MatRef::from_column_major_slice(xp, nbp, ne),
+            MatRef::from_column_major_slice(&self.xp, nbp, ne),
             1.0,
             Par::Seq,
         );
-        let dl = self.dl;
-        for (el, (ge, pe)) in g
+        for (e, (ge, pe)) in self
+            .g
             .chunks_exact_mut(4 * nq2)
-            .zip(pv.chunks_exact_mut(nq2))
+            .zip(self.pv.chunks_exact_mut(nq2))
             .enumerate()
         {
-            let e = e0 + el;
             let (gxa, rest) = ge.split_at_mut(nq2);
             let (gxb, rest) = rest.split_at_mut(nq2);
             let (gya, gyb) = rest.split_at_mut(nq2);
-            let geo = &self.geom[e * nq2 * GEOM_STRIDE..(e + 1) * nq2 * GEOM_STRIDE];
-            let dq = &self.edata[e * dl..e * dl + 6 * nq2];
+            let geo = &geom[e * nq2 * GEOM_STRIDE..(e + 1) * nq2 * GEOM_STRIDE];
+            let dq = &edata[e * dl..e * dl + 6 * nq2];
             for q in 0..nq2 {
                 let (t, wdiv) = point_stress(
                     &geo[q * GEOM_STRIDE..(q + 1) * GEOM_STRIDE],
@@ -304,18 +252,18 @@ impl Shared<'_> {
             }
         }
         matmul(
-            MatMut::from_column_major_slice_mut(y, nbv, 2 * ne),
+            MatMut::from_column_major_slice_mut(&mut self.y, nbv, 2 * ne),
             Accum::Replace,
             a.transpose(),
-            MatRef::from_column_major_slice(g, 2 * nq2, 2 * ne),
+            MatRef::from_column_major_slice(&self.g, 2 * nq2, 2 * ne),
             1.0,
             Par::Seq,
         );
         matmul(
-            MatMut::from_column_major_slice_mut(yp, nbp, ne),
+            MatMut::from_column_major_slice_mut(&mut self.yp, nbp, ne),
             Accum::Replace,
             psi.transpose(),
-            MatRef::from_column_major_slice(pv, nq2, ne),
+            MatRef::from_column_major_slice(&self.pv, nq2, ne),
             1.0,
             Par::Seq,
         );

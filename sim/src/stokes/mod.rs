@@ -39,6 +39,7 @@ mod matfree;
 mod resistance;
 
 pub use bench::{BenchRow, bench_stokes, bench_stokes_default, sample_forcing};
+pub(crate) use krylov::dot;
 pub(crate) use linsolve::PermutedLower;
 use linsolve::{LdltState, LuState};
 pub use linsolve::{LinearSolver, supernodal_threshold};
@@ -102,7 +103,7 @@ impl Default for Reuse {
     /// of the default scene) the object's r_o differs from the run at
     /// 1e-13 by at most 4e-11, and over 300 steps from a factorization at
     /// every step by 3e-13 (test
-    /// `the_reused_stokes_factorization_follows_a_fresh_one_at_every_step`),
+    /// `reused_factorizations_follow_fresh_ones_at_every_step`),
     /// far below the time-discretisation error (2e-5 at dt = 0.1).
     fn default() -> Self {
         Self {
