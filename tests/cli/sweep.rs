@@ -320,11 +320,13 @@ fn check_chain(out: &Path) {
 #[test]
 fn sweep_ctrl_c_leaves_every_run_resumable() {
     let tmp = tempfile::tempdir().unwrap();
-    // run.t_end = 60 overrides the 1 set first
+    // run.t_end = 600 overrides the 1 set first. A smoke run simulates about
+    // 150 time units per second here, so 600 leaves each run several seconds
+    // for the Ctrl-C below (t_end = 60 once finished before it arrived).
     let file = smoke_sweep(
         tmp.path(),
         "long",
-        ", \"run.t_end=60\", \"run.checkpoint_interval=1000\"",
+        ", \"run.t_end=600\", \"run.checkpoint_interval=1000\"",
         "[[axis]]\nkey = \"physics.alpha\"\nvalues = [4.8, 5.0]\n",
     );
     let out = tmp.path().join("long");
@@ -375,14 +377,14 @@ fn sweep_ctrl_c_leaves_every_run_resumable() {
     let rows = manifest(&out);
     for r in &rows {
         assert_eq!(get(r, "status"), "interrupted", "{r:?}");
-        assert!(num(r, "t_reached") < 60.0);
+        assert!(num(r, "t_reached") < 600.0);
     }
     // the rerun resumes both from their checkpoints and finishes
     let o = sweep(&file, &out, &["-j", "2"], tmp.path());
     assert!(o.status.success(), "{}\n{}", stdout(&o), stderr(&o));
     for r in manifest(&out) {
         assert_eq!(get(&r, "status"), "done");
-        assert_eq!(num(&r, "t_reached"), 60.0);
+        assert_eq!(num(&r, "t_reached"), 600.0);
         let log = std::fs::read_to_string(Path::new(get(&r, "dir")).join("sweep.log")).unwrap();
         assert!(log.contains("continuing"), "{log}");
     }
