@@ -301,37 +301,44 @@ impl Mesh {
     ) {
         let nq = qx.len();
         let nq2 = nq * nq;
-        let fill = |e: usize, g: &mut [f64], mut a: Option<&mut [f64]>| {
-            let (et, er) = (e / self.n_r, e % self.n_r);
+        let n_r = self.n_r;
+        // Elements `et n_r .. (et + 1) n_r` share their rays: one chunk per
+        // angular element, so each ray (direction and container hit) is
+        // found once, not once per radial element.
+        let fill = |et: usize, g: &mut [f64], mut a: Option<&mut [f64]>| {
             for qj in 0..nq {
                 let phi = self.angle(et, qx[qj]);
                 let dir = [phi.cos(), phi.sin()];
                 let hit = self.container.ray(x_o, dir);
-                for qi in 0..nq {
-                    let mp = self.map_with_ray(x_o, er, qx[qi], dir, hit.t, hit.dt_dphi);
-                    let q = qj * nq + qi;
-                    geometry_record(
-                        &mut g[q * GEOM_STRIDE..(q + 1) * GEOM_STRIDE],
-                        mp.x,
-                        mp.jac,
-                        qw[qi] * qw[qj],
-                    );
-                    if let Some(a) = a.as_deref_mut() {
-                        let s = self.s_of(er, qx[qi]).0;
-                        a[4 * q] = s * dir[0] * hit.dt_dp[0];
-                        a[4 * q + 1] = s * dir[0] * hit.dt_dp[1];
-                        a[4 * q + 2] = s * dir[1] * hit.dt_dp[0];
-                        a[4 * q + 3] = s * dir[1] * hit.dt_dp[1];
+                for er in 0..n_r {
+                    let ge = &mut g[er * nq2 * GEOM_STRIDE..(er + 1) * nq2 * GEOM_STRIDE];
+                    for qi in 0..nq {
+                        let mp = self.map_with_ray(x_o, er, qx[qi], dir, hit.t, hit.dt_dphi);
+                        let q = qj * nq + qi;
+                        geometry_record(
+                            &mut ge[q * GEOM_STRIDE..(q + 1) * GEOM_STRIDE],
+                            mp.x,
+                            mp.jac,
+                            qw[qi] * qw[qj],
+                        );
+                        if let Some(a) = a.as_deref_mut() {
+                            let a = &mut a[er * 4 * nq2..(er + 1) * 4 * nq2];
+                            let s = self.s_of(er, qx[qi]).0;
+                            a[4 * q] = s * dir[0] * hit.dt_dp[0];
+                            a[4 * q + 1] = s * dir[0] * hit.dt_dp[1];
+                            a[4 * q + 2] = s * dir[1] * hit.dt_dp[0];
+                            a[4 * q + 3] = s * dir[1] * hit.dt_dp[1];
+                        }
                     }
                 }
             }
         };
-        let chunks = records.par_chunks_mut(nq2 * GEOM_STRIDE).enumerate();
+        let chunks = records.par_chunks_mut(n_r * nq2 * GEOM_STRIDE).enumerate();
         match mesh_map {
             Some(map) => chunks
-                .zip(map.par_chunks_mut(4 * nq2))
-                .for_each(|((e, g), a)| fill(e, g, Some(a))),
-            None => chunks.for_each(|(e, g)| fill(e, g, None)),
+                .zip(map.par_chunks_mut(n_r * 4 * nq2))
+                .for_each(|((et, g), a)| fill(et, g, Some(a))),
+            None => chunks.for_each(|(et, g)| fill(et, g, None)),
         }
     }
 

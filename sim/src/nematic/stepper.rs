@@ -275,6 +275,11 @@ pub struct Stepper {
     d_reuse: bool,
     /// The PCG guess and solution of the D system, both components.
     d_guess: Vec<f64>,
+    /// D at level n - 2 (valid if `has_older`), for the PCG's quadratic
+    /// start; solver memory, not part of the SBDF2 state.
+    d_older: Vec<f64>,
+    /// Whether `d_older` holds level n - 2.
+    has_older: bool,
     /// `M comb` on the new mesh, both components.
     mcomb: Vec<f64>,
 }
@@ -418,6 +423,8 @@ impl Stepper {
             d_pre: None,
             d_reuse: d_reuse(),
             d_guess: vec![0.0; 2 * n],
+            d_older: vec![0.0; 2 * n],
+            has_older: false,
             mcomb: vec![0.0; 2 * n],
             mesh,
         })
@@ -469,6 +476,7 @@ impl Stepper {
         // without a restored memory the next solves factor afresh
         self.stokes.forget_memory();
         self.d_pre = None;
+        self.has_older = false;
         Ok(())
     }
 
@@ -705,6 +713,8 @@ impl Stepper {
 
         // shift levels
         let st = &mut self.state;
+        std::mem::swap(&mut self.d_older, &mut st.d_prev);
+        self.has_older = st.has_prev;
         std::mem::swap(&mut st.d_prev, &mut st.d);
         st.d.copy_from_slice(&self.rhs);
         std::mem::swap(&mut st.b_prev, &mut self.b_now);
@@ -733,9 +743,20 @@ impl Stepper {
             for (r, &m) in self.rhs.iter_mut().zip(mc.iter()) {
                 *r += m;
             }
-            // guess: 2 D^n - D^(n-1) (or D^n)
+            // guess: the extrapolation 3 (D^n - D^(n-1)) + D^(n-2) (or
+            // 2 D^n - D^(n-1), or D^n). Quadratic instead of linear took
+            // PCG from 2.92 to 2.34 iterations per step (`activenem bench step`).
             let st = &self.state;
-            if st.has_prev {
+            if st.has_prev && self.has_older {
+                for (((g, &a), &b), &c) in guess
+                    .iter_mut()
+                    .zip(&st.d)
+                    .zip(&st.d_prev)
+                    .zip(&self.d_older)
+                {
+                    *g = 3.0 * (a - b) + c;
+                }
+            } else if st.has_prev {
                 for ((g, &a), &b) in guess.iter_mut().zip(&st.d).zip(&st.d_prev) {
                     *g = 2.0 * a - b;
                 }
@@ -781,6 +802,28 @@ impl Stepper {
         self.timings.d_factor += lap(t0);
         self.op.solve_two(&mut self.rhs)?;
         self.timings.d_solve += lap(t0);
+        Ok(())
+    }
+
+    /// D at level n - 2, the third level of the D PCG's start (for a
+    /// checkpoint; `None` before the third level).
+    pub fn d_older(&self) -> Option<&[f64]> {
+        self.has_older.then_some(&self.d_older[..])
+    }
+
+    /// Restores level n - 2 of D from a checkpoint (after
+    /// [`Stepper::set_state`]), so the resumed run starts its PCG exactly as
+    /// the uninterrupted one.
+    pub fn restore_d_older(&mut self, d_older: &[f64]) -> Result<(), StepError> {
+        if d_older.len() != self.d_older.len() {
+            return Err(StepError::Length {
+                name: "d_older",
+                got: d_older.len(),
+                want: self.d_older.len(),
+            });
+        }
+        self.d_older.copy_from_slice(d_older);
+        self.has_older = self.state.has_prev;
         Ok(())
     }
 

@@ -247,6 +247,9 @@ impl Simulation {
             }
         }
         // What the D system's preconditioner was factored from.
+        if let Some(d) = self.stepper.d_older() {
+            arrays.push(arr("d_older", d));
+        }
         if let Some(p) = self.stepper.d_preconditioner() {
             scalars.push(arr("d_pre", &[p.x_o[0], p.x_o[1], p.c, p.d, p.age as f64]));
         }
@@ -326,6 +329,12 @@ impl Simulation {
                 .restore_stokes_memory(m)
                 .map_err(|e| SimError::Checkpoint(e.to_string()))?;
         }
+        // Checkpoints without it: the D PCG's first start is linear.
+        if let Ok(v) = get(&c.arrays, "d_older") {
+            self.stepper
+                .restore_d_older(&v)
+                .map_err(|e| SimError::Checkpoint(e.to_string()))?;
+        }
         // Checkpoints without it: the resumed run factors at its first step.
         if let Ok(v) = get(&c.scalars, "d_pre") {
             let [x, y, cc, d, age]: [f64; 5] = v
@@ -368,7 +377,7 @@ impl Simulation {
             u_x,
             u_y,
             p: if self.record_p {
-                self.stepper.stokes.pressure_at_velocity_nodes().to_vec()
+                self.stepper.stokes.pressure_at_velocity_nodes()
             } else {
                 Vec::new()
             },

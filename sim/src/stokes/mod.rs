@@ -98,12 +98,13 @@ pub struct Reuse {
 
 impl Default for Reuse {
     /// 200 solves, 10 iterations, 1e-10: in the time stepper GMRES needs
-    /// about 3 iterations per step with this (the `GMRES` column of
-    /// `activenem bench step`; 4.5 at 1e-13). Over the main job (t = 1000
-    /// of the default scene) the object's r_o differs from the run at
-    /// 1e-13 by at most 4e-11, and over 300 steps from a factorization at
-    /// every step by 3e-13 (test
-    /// `reused_factorizations_follow_fresh_ones_at_every_step`),
+    /// about 1.9 iterations per step in the fast transient (the `GMRES`
+    /// column of `activenem bench step`, steps 20 to 320; 4.5 at 1e-13
+    /// with a linear start and a true-residual stop) and one per step once
+    /// the object slows down. Over the main job (t = 1000 of the default
+    /// scene) the object's r_o differs from the run at 1e-13 by at most
+    /// 4e-11, and over 300 steps from a factorization at every step by
+    /// 2e-12 (test `reused_factorizations_follow_fresh_ones_at_every_step`),
     /// far below the time-discretisation error (2e-5 at dt = 0.1).
     fn default() -> Self {
         Self {
@@ -283,7 +284,6 @@ pub struct StokesSolver {
     // solution
     u_nodes: Vec<f64>,
     p_nodes: Vec<f64>,
-    p_at_v: Vec<f64>,
     rigid_vel: [f64; 3],
     loads: ObjectLoads,
     p_shift: f64,
@@ -549,7 +549,6 @@ impl StokesSolver {
             node_y: vec![0.0; n_nodes],
             u_nodes: vec![0.0; 2 * n_nodes],
             p_nodes: vec![0.0; n_pang * n_prad],
-            p_at_v: vec![0.0; n_nodes],
             rigid_vel: [0.0; 3],
             loads: ObjectLoads::default(),
             p_shift: 0.0,
@@ -1320,26 +1319,6 @@ impl StokesSolver {
         for p in self.p_nodes.iter_mut() {
             *p -= mean;
         }
-        // Pressure at velocity nodes.
-        let n_r = self.mesh.n_r;
-        for e in 0..self.mesh.n_elements() {
-            let (et, er) = (e / n_r, e % n_r);
-            for jv in 0..=k {
-                for iv in 0..=k {
-                    let mut p = 0.0;
-                    for jp in 0..k {
-                        for ip in 0..k {
-                            let ap = (et * (k - 1) + jp) % self.n_pang;
-                            let rp = er * (k - 1) + ip;
-                            p += self.p_to_v[jv * k + jp]
-                                * self.p_to_v[iv * k + ip]
-                                * self.p_nodes[ap * self.n_prad + rp];
-                        }
-                    }
-                    self.p_at_v[self.mesh.global_node(e, iv, jv)] = p;
-                }
-            }
-        }
     }
 
     fn gather_element(&self, e: usize, ue: &mut [f64], pe: &mut [f64]) {
@@ -1481,9 +1460,31 @@ impl StokesSolver {
         &self.p_nodes
     }
 
-    /// Pressure interpolated to the velocity nodes.
-    pub fn pressure_at_velocity_nodes(&self) -> &[f64] {
-        &self.p_at_v
+    /// Pressure interpolated to the velocity nodes (computed on each call:
+    /// only recorded frames need it, so the time step does not pay for it).
+    pub fn pressure_at_velocity_nodes(&self) -> Vec<f64> {
+        let k = self.k;
+        let n_r = self.mesh.n_r;
+        let mut p_at_v = vec![0.0; self.node_x.len()];
+        for e in 0..self.mesh.n_elements() {
+            let (et, er) = (e / n_r, e % n_r);
+            for jv in 0..=k {
+                for iv in 0..=k {
+                    let mut p = 0.0;
+                    for jp in 0..k {
+                        for ip in 0..k {
+                            let ap = (et * (k - 1) + jp) % self.n_pang;
+                            let rp = er * (k - 1) + ip;
+                            p += self.p_to_v[jv * k + jp]
+                                * self.p_to_v[iv * k + ip]
+                                * self.p_nodes[ap * self.n_prad + rp];
+                        }
+                    }
+                    p_at_v[self.mesh.global_node(e, iv, jv)] = p;
+                }
+            }
+        }
+        p_at_v
     }
 
     /// The constant subtracted from the solver's (pinned) pressure.
