@@ -19,10 +19,13 @@ pub struct StepBenchOptions {
     pub sets: Vec<String>,
 }
 
-/// The resolutions of the table: (k, n_theta, n_r).
-const RESOLUTIONS: [(u32, u32, u32); 6] = [
+/// The resolutions of the table: (k, n_theta, n_r). k = 3 on 32 x 4 is the
+/// paper's resolution (5,186 unknowns against its 4,880), where issue 10's
+/// target of 2 ms per step applies.
+const RESOLUTIONS: [(u32, u32, u32); 7] = [
     (2, 32, 4),
     (3, 24, 4),
+    (3, 32, 4),
     (3, 32, 6),
     (4, 24, 4),
     (3, 48, 8),

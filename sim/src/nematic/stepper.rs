@@ -11,7 +11,7 @@ use super::{
     DOperator, NematicParams, QuadFields, QuadGeometry, active_stress, closure_at_quadrature,
     lam1_range, point_rhs,
 };
-use crate::closure::{Bingham, ClosureError};
+use crate::closure::{Bingham, BinghamParams, ClosureError, Solver};
 use crate::geometry::Vec2;
 use crate::mesh::Mesh;
 use crate::stokes::{Forcing, ObjectLoads, Reuse, RigidDof, StokesError, StokesSolver};
@@ -384,7 +384,14 @@ impl Stepper {
         let n_el = mesh.n_elements();
         let nb = op.tab.nb();
         Ok(Self {
-            closure: Bingham::default(),
+            // Halley's method: warm-started from the last step's b it
+            // converges in 2 evaluations where Newton needs 3 (closure
+            // module docs); the closure column of `activenem bench step`
+            // fell from 0.35 to 0.30 ms at k = 3 on 24 x 4 (best of two).
+            closure: Bingham::with_params(BinghamParams {
+                solver: Solver::Halley,
+                ..BinghamParams::default()
+            }),
             stokes,
             op,
             geom,

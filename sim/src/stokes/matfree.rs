@@ -19,7 +19,7 @@
 //! application takes about a third of the time of an element-by-element
 //! loop.
 
-use super::{Full, MAX_NB};
+use super::Full;
 use crate::fem::{GEOM_STRIDE, Tabulation};
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
@@ -297,56 +297,6 @@ pub(super) fn point_stress(g: &[f64], d: &[f64], r: [f64; 4], p: f64) -> ([f64; 
         ],
         -w * (uxx + uyy),
     )
-}
-
-/// `y = K_e x` for one element (full local layout: velocity `2 l + c`,
-/// then pressure) from its geometry records, its weighted viscosity `dq`
-/// and the reference tabulations; used for the object's loads, where the
-/// element matrices may not be formed.
-pub(super) fn element_apply(
-    tv: &Tabulation,
-    tp: &Tabulation,
-    geom: &[f64],
-    dq: &[f64],
-    x: &[f64],
-    y: &mut [f64],
-) {
-    let nbv = tv.n1 * tv.n1;
-    let nbp = tp.n1 * tp.n1;
-    let nv = 2 * nbv;
-    let nq2 = tv.nq * tv.nq;
-    let mut yv = [0.0; 2 * MAX_NB];
-    let yv = &mut yv[..nv];
-    let (_, yp) = y.split_at_mut(nv);
-    let yp = &mut yp[..nbp];
-    yp.fill(0.0);
-    for q in 0..nq2 {
-        let dxi = &tv.dxi[q * nbv..(q + 1) * nbv];
-        let deta = &tv.deta[q * nbv..(q + 1) * nbv];
-        let psi = &tp.val[q * nbp..(q + 1) * nbp];
-        let mut r = [0.0; 4];
-        for ((u, &a), &b) in x[..nv].chunks_exact(2).zip(dxi).zip(deta) {
-            r[0] += a * u[0];
-            r[1] += b * u[0];
-            r[2] += a * u[1];
-            r[3] += b * u[1];
-        }
-        let p: f64 = psi.iter().zip(&x[nv..nv + nbp]).map(|(a, b)| a * b).sum();
-        let (t, wdiv) = point_stress(
-            &geom[q * GEOM_STRIDE..(q + 1) * GEOM_STRIDE],
-            &dq[6 * q..6 * q + 6],
-            r,
-            p,
-        );
-        for ((o, &a), &b) in yv.chunks_exact_mut(2).zip(dxi).zip(deta) {
-            o[0] += a * t[0] + b * t[1];
-            o[1] += a * t[2] + b * t[3];
-        }
-        for (o, &c) in yp.iter_mut().zip(psi) {
-            *o += c * wdiv;
-        }
-    }
-    y[..nv].copy_from_slice(yv);
 }
 
 /// The Stokes operator from the prepared element data (no matrix): gather

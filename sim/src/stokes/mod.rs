@@ -1346,6 +1346,11 @@ impl StokesSolver {
         // Forcing is needed for the active part: it was used at assembly and
         // is recomputed here from the element right-hand sides: the active
         // part of the rigid-mode residual is (beta S:E part) + (rhs part).
+        // Only the object's ring of elements contributes, and in each only
+        // the k + 1 object nodes (local i = 0, l = j (k + 1)) carry the
+        // rigid modes: so per point the velocity gradient and pressure,
+        // the stress, and sums over those k + 1 nodes alone (the rows of
+        // K_e u_e the rigid modes test, their gradients).
         let k = self.k;
         let k1 = k + 1;
         let nbv = k1 * k1;
@@ -1362,55 +1367,52 @@ impl StokesSolver {
             let lever = &self.rigid_lever[et * k1..(et + 1) * k1];
             let data = &self.edata[e * dl..(e + 1) * dl];
             let f = &data[dl - nfull..];
-            // K_e u_e matrix-free (the element matrix may not be formed)
-            let mut xe = [0.0; 3 * MAX_NB];
-            let mut ke = [0.0; 3 * MAX_NB];
-            xe[..2 * nbv].copy_from_slice(&ue[..2 * nbv]);
-            xe[2 * nbv..nfull].copy_from_slice(&pe[..nbp]);
+            let dq = &data[..6 * nq2];
             let geom = &self.geom[e * nq2 * GEOM_STRIDE..(e + 1) * nq2 * GEOM_STRIDE];
-            matfree::element_apply(
-                &self.tab_v,
-                &self.tab_p,
-                geom,
-                &data[..6 * nq2],
-                &xe[..nfull],
-                &mut ke[..nfull],
-            );
-            // Viscous part: the 2E block is K_v = K - beta-part; we compute
-            // it directly at the quadrature points instead.
             let mut visc = [0.0; 3];
             let mut pres = [0.0; 3];
+            // (K_e u_e) at the object nodes' velocity rows, [j][c]
+            let mut ku = [[0.0; 2]; MAX_ORDER + 1];
             for q in 0..nq2 {
                 let g = &geom[q * GEOM_STRIDE..(q + 1) * GEOM_STRIDE];
-                let w = g[6];
-                let mut gu = [[0.0; 2]; 2];
-                let mut gv = [[[0.0; 2]; 2]; 3]; // grad of rigid modes
-                for l in 0..nbv {
-                    let dxi = self.tab_v.dxi[q * nbv + l];
-                    let deta = self.tab_v.deta[q * nbv + l];
-                    let gx = g[2] * dxi + g[4] * deta;
-                    let gy = g[3] * dxi + g[5] * deta;
-                    for c in 0..2 {
-                        gu[c][0] += ue[2 * l + c] * gx;
-                        gu[c][1] += ue[2 * l + c] * gy;
-                    }
-                    if l % k1 == 0 {
-                        let j = l / k1;
-                        // translation modes
-                        gv[0][0][0] += gx;
-                        gv[0][0][1] += gy;
-                        gv[1][1][0] += gx;
-                        gv[1][1][1] += gy;
-                        // rotation mode: values lever[j]
-                        for c in 0..2 {
-                            gv[2][c][0] += lever[j][c] * gx;
-                            gv[2][c][1] += lever[j][c] * gy;
-                        }
-                    }
+                let (g2, g3, g4, g5, w) = (g[2], g[3], g[4], g[5], g[6]);
+                let dxi = &self.tab_v.dxi[q * nbv..(q + 1) * nbv];
+                let deta = &self.tab_v.deta[q * nbv..(q + 1) * nbv];
+                let mut r = [0.0; 4];
+                for ((u, &a), &b) in ue[..2 * nbv].chunks_exact(2).zip(dxi).zip(deta) {
+                    r[0] += a * u[0];
+                    r[1] += b * u[0];
+                    r[2] += a * u[1];
+                    r[3] += b * u[1];
                 }
-                let mut p = 0.0;
-                for m in 0..nbp {
-                    p += self.tab_p.val[q * nbp + m] * pe[m];
+                let p: f64 = self.tab_p.val[q * nbp..(q + 1) * nbp]
+                    .iter()
+                    .zip(&pe[..nbp])
+                    .map(|(a, b)| a * b)
+                    .sum();
+                let (t, _) = matfree::point_stress(g, &dq[6 * q..6 * q + 6], r, p);
+                let gu = [
+                    [g2 * r[0] + g4 * r[1], g3 * r[0] + g5 * r[1]],
+                    [g2 * r[2] + g4 * r[3], g3 * r[2] + g5 * r[3]],
+                ];
+                let mut gv = [[[0.0; 2]; 2]; 3]; // grad of the rigid modes
+                for (j, kj) in ku[..k1].iter_mut().enumerate() {
+                    let l = j * k1;
+                    let (a, b) = (dxi[l], deta[l]);
+                    kj[0] += a * t[0] + b * t[1];
+                    kj[1] += a * t[2] + b * t[3];
+                    let gx = g2 * a + g4 * b;
+                    let gy = g3 * a + g5 * b;
+                    // translation modes
+                    gv[0][0][0] += gx;
+                    gv[0][0][1] += gy;
+                    gv[1][1][0] += gx;
+                    gv[1][1][1] += gy;
+                    // rotation mode: values lever[j]
+                    for c in 0..2 {
+                        gv[2][c][0] += lever[j][c] * gx;
+                        gv[2][c][1] += lever[j][c] * gy;
+                    }
                 }
                 let eu = sym(gu);
                 for r in 0..3 {
@@ -1420,21 +1422,19 @@ impl StokesSolver {
                     pres[r] += w * p * (gv[r][0][0] + gv[r][1][1]);
                 }
             }
-            // Total rigid-mode residual from the element matrix and rhs:
+            // Total rigid-mode residual from the element operator and rhs:
             // R = K u_e - f (velocity rows), tested with the rigid modes.
             // Active part = -(R + visc_residual + pres_residual) split:
             // R = -(visc + pres + active)  =>  active = -R - visc - pres.
             let mut res = [0.0; 3];
-            for l in 0..k1 {
-                // object nodes: i = 0, local node l_obj = j*(k+1)
-                let lo = l * k1;
+            for (j, kj) in ku[..k1].iter().enumerate() {
+                let lo = j * k1;
                 for c in 0..2 {
-                    let row = 2 * lo + c;
-                    let rr = ke[row] - f[row];
+                    let rr = kj[c] - f[2 * lo + c];
                     let t = [
                         if c == 0 { 1.0 } else { 0.0 },
                         if c == 1 { 1.0 } else { 0.0 },
-                        lever[l][c],
+                        lever[j][c],
                     ];
                     for r in 0..3 {
                         res[r] += t[r] * rr;
