@@ -280,6 +280,11 @@ pub struct Stepper {
     d_older: Vec<f64>,
     /// Whether `d_older` holds level n - 2.
     has_older: bool,
+    /// The closure's `b` at level n - 2's points (valid if `has_b_older`),
+    /// for the linear extrapolation that warm-starts the closure.
+    b_older: Vec<f64>,
+    /// Whether `b_older` holds a closure result.
+    has_b_older: bool,
     /// `M comb` on the new mesh, both components.
     mcomb: Vec<f64>,
 }
@@ -432,6 +437,8 @@ impl Stepper {
             d_guess: vec![0.0; 2 * n],
             d_older: vec![0.0; 2 * n],
             has_older: false,
+            b_older: vec![0.0; nqt],
+            has_b_older: false,
             mcomb: vec![0.0; 2 * n],
             mesh,
         })
@@ -484,6 +491,7 @@ impl Stepper {
         self.stokes.forget_memory();
         self.d_pre = None;
         self.has_older = false;
+        self.has_b_older = false;
         Ok(())
     }
 
@@ -550,7 +558,23 @@ impl Stepper {
             return Err(StepError::Unphysical { lam1: lam1_min });
         }
         let mut t0 = Instant::now();
-        self.fields.b.copy_from_slice(&self.state.b_warm);
+        // Warm start: b extrapolated linearly from the last two levels
+        // (2 b^(n-1) - b^(n-2)), so Halley's first step is already below its
+        // tolerance at most points; a start that is not positive and finite
+        // falls back to the cold guess inside the closure.
+        if self.has_b_older {
+            for ((b, &w), &o) in self
+                .fields
+                .b
+                .iter_mut()
+                .zip(&self.state.b_warm)
+                .zip(&self.b_older)
+            {
+                *b = 2.0 * w - o;
+            }
+        } else {
+            self.fields.b.copy_from_slice(&self.state.b_warm);
+        }
         closure_at_quadrature(
             &self.closure,
             &self.op.tab,
@@ -728,6 +752,8 @@ impl Stepper {
         st.x_o_prev = st.x_o;
         st.x_o = x_next;
         st.u_prev = flow.u;
+        std::mem::swap(&mut self.b_older, &mut st.b_warm);
+        self.has_b_older = st.has_prev;
         st.b_warm.copy_from_slice(&self.fields.b);
         st.has_prev = true;
         st.step += 1;
@@ -831,6 +857,29 @@ impl Stepper {
         }
         self.d_older.copy_from_slice(d_older);
         self.has_older = self.state.has_prev;
+        Ok(())
+    }
+
+    /// The closure's `b` one level before the state's `b_warm`, the second
+    /// level of the closure's warm start (for a checkpoint; `None` before it
+    /// exists).
+    pub fn b_older(&self) -> Option<&[f64]> {
+        self.has_b_older.then_some(&self.b_older[..])
+    }
+
+    /// Restores [`Stepper::b_older`] from a checkpoint (after
+    /// [`Stepper::set_state`]), so the resumed run warm-starts its closure
+    /// exactly as the uninterrupted one.
+    pub fn restore_b_older(&mut self, b_older: &[f64]) -> Result<(), StepError> {
+        if b_older.len() != self.b_older.len() {
+            return Err(StepError::Length {
+                name: "b_older",
+                got: b_older.len(),
+                want: self.b_older.len(),
+            });
+        }
+        self.b_older.copy_from_slice(b_older);
+        self.has_b_older = self.state.has_prev;
         Ok(())
     }
 

@@ -250,6 +250,9 @@ impl Simulation {
         if let Some(d) = self.stepper.d_older() {
             arrays.push(arr("d_older", d));
         }
+        if let Some(b) = self.stepper.b_older() {
+            arrays.push(arr("b_older", b));
+        }
         if let Some(p) = self.stepper.d_preconditioner() {
             scalars.push(arr("d_pre", &[p.x_o[0], p.x_o[1], p.c, p.d, p.age as f64]));
         }
@@ -327,6 +330,12 @@ impl Simulation {
             };
             self.stepper
                 .restore_stokes_memory(m)
+                .map_err(|e| SimError::Checkpoint(e.to_string()))?;
+        }
+        // Checkpoints without it: the closure's first warm start is b_warm.
+        if let Ok(v) = get(&c.arrays, "b_older") {
+            self.stepper
+                .restore_b_older(&v)
                 .map_err(|e| SimError::Checkpoint(e.to_string()))?;
         }
         // Checkpoints without it: the D PCG's first start is linear.
