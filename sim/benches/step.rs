@@ -1,7 +1,7 @@
 //! Criterion bench of one full time step (closure, the Stokes solve, the D
 //! explicit terms, geometry, assembly, Cholesky and solves) of the
-//! embedded default scenario (alpha = 5, zeta = 0.7, radial start) at two
-//! resolutions. `activenem bench step` prints the same step split into its
+//! embedded default scenario (alpha = 5, zeta = 0.7, radial start) at three
+//! resolutions, the last (k = 3 on 32 x 4) the paper's. `activenem bench step` prints the same step split into its
 //! parts.
 
 use activenem_schemas::scenario::Scenario;
@@ -13,7 +13,7 @@ const DEFAULT: &str = include_str!("../../data/scenarios/default.toml");
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("time_step");
     g.sample_size(30);
-    for (k, nt, nr) in [(2usize, 32usize, 4usize), (3, 24, 4)] {
+    for (k, nt, nr) in [(2usize, 32usize, 4usize), (3, 24, 4), (3, 32, 4)] {
         let over = [
             format!("discretisation.k={k}"),
             format!("discretisation.n_theta={nt}"),

@@ -18,9 +18,10 @@ use std::path::PathBuf;
 /// paper says t = 2, MODEL.md explains why ~10 is expected), the object
 /// overshoots to r_o ~ 0.92 and settles at r_eq = 0.855 +- 0.005 with m_o = +1.
 ///
-/// Run time: 52 s on the 2-core development machine (15,000 steps,
-/// 2026-12-15; 85 s before the batched matrix-free operators, 18 minutes at
-/// dt = 0.02 before the supernodal factorization).
+/// Run time: 24 s on the 2-core development machine (15,000 steps,
+/// 2026-12-15, session 5; 52 s in session 4, 85 s before the batched
+/// matrix-free operators, 18 minutes at dt = 0.02 before the supernodal
+/// factorization).
 #[test]
 #[ignore]
 fn the_fixed_point_of_the_paper() {
@@ -115,9 +116,9 @@ fn window_stats(f: &[(f64, f64)], t0: f64, t1: f64) -> (f64, f64) {
 /// free object, and decaying to a constant); m_o = +1 and no defects
 /// throughout; max lam1 0.098 at the end.
 ///
-/// Run time: about 4 minutes (75,000 steps; this and the r_o = 0.86 test
-/// together took 365 s on the 2-core machine, 2026-12-15, 834 s before the
-/// batched matrix-free operators).
+/// Run time: about a minute (75,000 steps; this and the r_o = 0.86 test
+/// together took 88 s on the 2-core machine, 2026-12-15, session 5; 365 s
+/// in session 4, 834 s before the batched matrix-free operators).
 #[test]
 #[ignore]
 fn held_at_0_85_the_radial_state_is_steady() {
