@@ -150,3 +150,67 @@ fn jacobians_positive_down_to_gap_001() {
         assert_eq!(count, 120);
     }
 }
+
+/// The rounded square's element edges follow its junction rays
+/// (`RayLayout::Aligned`): every junction point is a node of the wall for
+/// any object position, node 0 stays at lab angle 0, and the quadrature
+/// points' mesh velocity `U + A U` (`A` the mesh map, with the rays'
+/// tangential motion) matches finite differences of their positions.
+#[test]
+fn aligned_rays_pass_through_the_junctions_and_move_with_the_object() {
+    use activenem_sim::fem::GEOM_STRIDE;
+    use activenem_sim::mesh::RayLayout;
+    let c = Container::PAPER_SQUARE;
+    let m = Mesh::new(c, 1.0, 3, 20, 3, 2.0).unwrap();
+    let RayLayout::Aligned { points, counts, .. } = &m.layout else {
+        panic!("the rounded square is aligned");
+    };
+    assert_eq!(counts.iter().sum::<usize>(), 20);
+    assert!(counts.iter().all(|&n| n >= 1));
+    for x_o in [[0.4, 0.3], [-0.7, 0.5], [0.0, -0.85]] {
+        let (x, y) = m.node_positions(x_o);
+        let n_rad = m.n_rad();
+        for p in points {
+            let hit = (0..m.n_ang()).any(|a| {
+                let g = a * n_rad + n_rad - 1;
+                (x[g] - p[0]).hypot(y[g] - p[1]) < 1e-12
+            });
+            assert!(hit, "junction {p:?} is not a wall node at x_o = {x_o:?}");
+        }
+        assert_eq!(m.node_angle_at(x_o, 0).0, 0.0);
+        let (qx, qw) = gauss_legendre(5);
+        let nq = m.n_elements() * 25;
+        let mut rec = vec![0.0; nq * GEOM_STRIDE];
+        let mut map = vec![0.0; 4 * nq];
+        m.quadrature_geometry_into(x_o, &qx, &qw, &mut rec, Some(&mut map));
+        let u = [0.7, -1.3];
+        let h = 1e-6;
+        let mut rp = vec![0.0; nq * GEOM_STRIDE];
+        let mut rm = vec![0.0; nq * GEOM_STRIDE];
+        m.quadrature_geometry_into(
+            [x_o[0] + h * u[0], x_o[1] + h * u[1]],
+            &qx,
+            &qw,
+            &mut rp,
+            None,
+        );
+        m.quadrature_geometry_into(
+            [x_o[0] - h * u[0], x_o[1] - h * u[1]],
+            &qx,
+            &qw,
+            &mut rm,
+            None,
+        );
+        for q in 0..nq {
+            let a = &map[4 * q..4 * q + 4];
+            let w = [
+                u[0] + a[0] * u[0] + a[1] * u[1],
+                u[1] + a[2] * u[0] + a[3] * u[1],
+            ];
+            for r in 0..2 {
+                let fd = (rp[q * GEOM_STRIDE + r] - rm[q * GEOM_STRIDE + r]) / (2.0 * h);
+                assert!((fd - w[r]).abs() < 1e-7, "point {q}: {fd} against {}", w[r]);
+            }
+        }
+    }
+}

@@ -141,15 +141,8 @@ fn free_object_force_and_torque_vanish() {
     ] {
         let mesh = Mesh::new(c, 1.0, 4, 24, 4, 2.0).unwrap();
         let mut s = StokesSolver::new(mesh, None, [0.4, -0.3]).unwrap();
-        let (sv, sf) = active_forcing(&s.quadrature_points(), false);
         s.set_rigid([RigidDof::Free; 3]);
-        s.assemble_and_solve(&Forcing {
-            beta: 0.8,
-            s: Some(&sv),
-            sigma_f: Some(&sf),
-            body: None,
-        })
-        .unwrap();
+        solve_active(&mut s, false);
         let l = s.loads();
         let scale = l.active.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let t = l.total();
@@ -179,15 +172,8 @@ fn free_object_force_and_torque_vanish() {
 fn mirror_symmetric_forcing_gives_no_transverse_motion() {
     let mesh = Mesh::new(Container::PAPER_CIRCLE, 1.0, 4, 24, 4, 2.0).unwrap();
     let mut s = StokesSolver::new(mesh, None, [0.5, 0.0]).unwrap();
-    let (sv, sf) = active_forcing(&s.quadrature_points(), true);
     s.set_rigid([RigidDof::Free; 3]);
-    s.assemble_and_solve(&Forcing {
-        beta: 0.8,
-        s: Some(&sv),
-        sigma_f: Some(&sf),
-        body: None,
-    })
-    .unwrap();
+    solve_active(&mut s, true);
     let u = s.rigid_velocity();
     println!("U = {u:?}");
     assert!(u[0].abs() > 1e-4);
@@ -257,17 +243,29 @@ fn ellipse_and_rounded_square_drag_converges() {
             prev = Some(r.matrix);
         }
         println!("    relative changes {changes:?}");
-        if matches!(c, Container::Ellipse { .. }) {
-            // smooth wall: fast, monotone convergence
-            assert!(changes.windows(2).all(|w| w[1] < w[0]));
-            assert!(*changes.last().unwrap() < 1e-5);
-        } else {
-            // the rounded square's curvature jumps where arcs meet sides: the
-            // map is only C^1 there and convergence is algebraic
-            assert!(changes.iter().all(|&d| d < 1e-2));
-            assert!(changes[changes.len() - 2..].iter().all(|&d| d < 1e-2));
-        }
+        // Smooth wall (ellipse), or element edges on the rounded square's
+        // junction rays (`RayLayout::Aligned`): every element's map is
+        // smooth, and the relative changes of the diagonal fall
+        // monotonically (measured 1.8e-7, 3.0e-8, 6.5e-10 for the ellipse,
+        // 4.0e-6, 2.0e-6, 6.1e-8 for the rounded square). Before the aligned
+        // layout the rounded square's were 4.4e-3, 2.9e-3, 8.0e-3: no
+        // convergence.
+        assert!(changes.windows(2).all(|w| w[1] < w[0]), "{c:?} {changes:?}");
+        assert!(*changes.last().unwrap() < 1e-5, "{c:?} {changes:?}");
     }
+}
+
+/// Assemble and solve with the active forcing of `active_forcing` at the
+/// solver's quadrature points (beta = 0.8).
+fn solve_active(s: &mut StokesSolver, odd: bool) {
+    let (sv, sf) = active_forcing(&s.quadrature_points(), odd);
+    s.assemble_and_solve(&Forcing {
+        beta: 0.8,
+        s: Some(&sv),
+        sigma_f: Some(&sf),
+        body: None,
+    })
+    .unwrap();
 }
 
 #[test]
@@ -279,14 +277,7 @@ fn moving_object_resolve_is_bitwise_deterministic() {
     s.set_rigid([RigidDof::Free; 3]);
     let solve_at = |s: &mut StokesSolver, x: [f64; 2]| {
         s.set_position(x).unwrap();
-        let (sv, sf) = active_forcing(&s.quadrature_points(), false);
-        s.assemble_and_solve(&Forcing {
-            beta: 0.8,
-            s: Some(&sv),
-            sigma_f: Some(&sf),
-            body: None,
-        })
-        .unwrap();
+        solve_active(s, false);
         let mut g = vec![0.0; 4 * s.n_quadrature()];
         s.fields_at_quadrature(None, None, Some(&mut g));
         (
@@ -495,4 +486,34 @@ fn the_ldlt_solve_needs_no_refinement() {
         );
         assert_eq!(s.ldlt_fallbacks(), 0);
     }
+}
+
+/// In the rounded square (elements of unequal angle, `RayLayout::Aligned`)
+/// the pressure still has zero mean over the object's surface: the GLL
+/// quadrature of the nodal pressure on the object, each element weighted
+/// by its `d phi / d eta`, is exact for the degree k - 1 pressure.
+#[test]
+fn the_pressure_mean_is_zero_on_the_object_with_aligned_rays() {
+    let mesh = Mesh::new(Container::PAPER_SQUARE, 1.0, 3, 20, 3, 2.0).unwrap();
+    let x_o = [0.4, -0.3];
+    let mut s = StokesSolver::new(mesh, None, x_o).unwrap();
+    s.set_rigid([RigidDof::Free; 3]);
+    solve_active(&mut s, true);
+    let p = s.pressure_at_velocity_nodes();
+    let m = s.mesh();
+    let (_, w) = activenem_sim::fem::gauss_lobatto(m.k);
+    let n_rad = m.n_rad();
+    let mut mean = 0.0;
+    for et in 0..m.n_theta {
+        let width = m.angle_at(x_o, et, 0.0).1;
+        for (j, wj) in w.iter().enumerate() {
+            let a = (et * m.k + j) % m.n_ang();
+            mean += wj * width * p[a * n_rad];
+        }
+    }
+    mean /= 2.0 * PI;
+    let pmax = p.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    println!("object-surface mean pressure {mean:.2e}, max |p| {pmax:.2e}");
+    assert!(pmax > 1e-3);
+    assert!(mean.abs() < 1e-12 * pmax, "{mean:e}");
 }

@@ -1,15 +1,21 @@
 //! The moving O-grid between a circular object and the container.
 //!
-//! `N_theta` rays leave the object centre `x_o` at fixed lab-frame angles; each
-//! carries `N_r` elements graded symmetrically toward both walls. A point with
-//! angle `phi` and graded radial coordinate `s in [0, 1]` sits at
+//! `N_theta` rays leave the object centre `x_o`; each carries `N_r` elements
+//! graded symmetrically toward both walls. A point with angle `phi` and
+//! graded radial coordinate `s in [0, 1]` sits at
 //! `x = x_o + (a + s (L(phi) - a)) e(phi)` with `L` the ray distance from
 //! `x_o` to the wall. The map is evaluated exactly wherever it is needed.
+//! In the circle and the ellipse the rays keep fixed lab-frame angles
+//! ([`RayLayout::Uniform`]); in the rounded square the element edges lie
+//! on the rays through the wall's side-arc junctions, whose angles move
+//! with `x_o` ([`RayLayout::Aligned`]), because an element straddling a
+//! junction has a map that is only once differentiable and the drag then
+//! did not converge under refinement.
 //!
 //! Numbering (the data contract): element order `k`,
 //! `n_ang = N_theta k` angular node positions (periodic), `n_rad = N_r k + 1`
 //! radial ones; velocity node `a * n_rad + r` (`a` counterclockwise from lab
-//! angle 0, `r = 0` on the object, `r = n_rad - 1` on the wall); element
+//! angle 0 in both layouts, `r = 0` on the object, `r = n_rad - 1` on the wall); element
 //! `e_theta * N_r + e_r`; local node `(i, j)` -> `j (k + 1) + i` with `i`
 //! radial (outward) and `j` angular (counterclockwise), at GLL points.
 
@@ -38,6 +44,30 @@ pub struct MapPoint {
     pub jac: [[f64; 2]; 2],
 }
 
+/// Where the angular element edges lie.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RayLayout {
+    /// At the fixed lab angles `2 pi e_theta / N_theta` (circle, ellipse).
+    Uniform,
+    /// On the rays from `x_o` through the wall's junction points, where its
+    /// curvature jumps (the rounded square's side-arc joins), so that no
+    /// element straddles a join and each element's map is smooth: the ray
+    /// at lab angle 0 and the 8 junction rays cut the wall into 9
+    /// segments, segment `m` holding `counts[m]` elements evenly spaced in
+    /// angle. The edges move with `x_o` (angles `phi(x_o)`, and the mesh
+    /// velocity has a tangential part). Without it the rounded square's
+    /// drag did not converge under refinement (it wandered by 0.5 to 1.5%:
+    /// test `ellipse_and_rounded_square_drag_converges`).
+    Aligned {
+        /// The junction points, counterclockwise from lab angle 0.
+        points: Vec<Vec2>,
+        /// Elements per segment (9 segments).
+        counts: Vec<usize>,
+        /// First angular element of each segment, then `N_theta`.
+        first: Vec<usize>,
+    },
+}
+
 /// The structured O-grid.
 #[derive(Debug, Clone)]
 pub struct Mesh {
@@ -57,6 +87,8 @@ pub struct Mesh {
     pub s_edges: Vec<f64>,
     /// GLL points of order `k` on [-1, 1].
     pub gll: Vec<f64>,
+    /// Where the angular element edges lie.
+    pub layout: RayLayout,
 }
 
 impl Mesh {
@@ -91,7 +123,82 @@ impl Mesh {
             grading,
             s_edges: graded_edges(n_r, grading),
             gll: gauss_lobatto(k).0,
+            layout: ray_layout(container, radius, n_theta),
         })
+    }
+
+    /// Angle and its gradient in `x_o` of segment boundary `m` (0..=9) of an
+    /// aligned layout: the ray at lab angle 0, the junction rays, `2 pi`.
+    fn boundary(points: &[Vec2], x_o: Vec2, m: usize) -> (f64, Vec2) {
+        if m == 0 {
+            return (0.0, [0.0, 0.0]);
+        }
+        if m > points.len() {
+            return (2.0 * PI, [0.0, 0.0]);
+        }
+        let p = points[m - 1];
+        let (dx, dy) = (p[0] - x_o[0], p[1] - x_o[1]);
+        let r2 = dx * dx + dy * dy;
+        (dy.atan2(dx).rem_euclid(2.0 * PI), [dy / r2, -dx / r2])
+    }
+
+    /// The edge angles `[phi_0, phi_1]` of angular element `e_theta` for
+    /// object centre `x_o`, and their gradients in `x_o` (zero for the
+    /// uniform layout).
+    pub fn element_edges(&self, x_o: Vec2, e_theta: usize) -> ([f64; 2], [Vec2; 2]) {
+        match &self.layout {
+            RayLayout::Uniform => {
+                let n = self.n_theta as f64;
+                (
+                    [
+                        2.0 * PI * e_theta as f64 / n,
+                        2.0 * PI * (e_theta + 1) as f64 / n,
+                    ],
+                    [[0.0; 2]; 2],
+                )
+            }
+            RayLayout::Aligned {
+                points,
+                counts,
+                first,
+            } => {
+                let m = first.partition_point(|&f| f <= e_theta) - 1;
+                let (b0, d0) = Self::boundary(points, x_o, m);
+                let (b1, d1) = Self::boundary(points, x_o, m + 1);
+                let n = counts[m] as f64;
+                let i = (e_theta - first[m]) as f64;
+                let at = |t: f64| {
+                    (
+                        b0 + (b1 - b0) * t,
+                        [d0[0] + (d1[0] - d0[0]) * t, d0[1] + (d1[1] - d0[1]) * t],
+                    )
+                };
+                let (p0, g0) = at(i / n);
+                // the segment's last edge is exactly its boundary, as the
+                // next segment's first one is
+                let (p1, g1) = if e_theta + 1 == first[m + 1] {
+                    (b1, d1)
+                } else {
+                    at((i + 1.0) / n)
+                };
+                ([p0, p1], [g0, g1])
+            }
+        }
+    }
+
+    /// Lab angle of reference `eta` in angular element `e_theta`, `d phi /
+    /// d eta`, and `d phi / d x_o`, for object centre `x_o`.
+    pub fn angle_at(&self, x_o: Vec2, e_theta: usize, eta: f64) -> (f64, f64, Vec2) {
+        if self.layout == RayLayout::Uniform {
+            return (self.angle(e_theta, eta), self.dangle_deta(), [0.0; 2]);
+        }
+        let ([p0, p1], [g0, g1]) = self.element_edges(x_o, e_theta);
+        let t = 0.5 * (eta + 1.0);
+        (
+            p0 + (p1 - p0) * t,
+            0.5 * (p1 - p0),
+            [g0[0] + (g1[0] - g0[0]) * t, g0[1] + (g1[1] - g0[1]) * t],
+        )
     }
 
     /// Angular node positions, `N_theta k`.
@@ -120,12 +227,13 @@ impl Mesh {
     }
 
     /// Lab angle of element-local reference coordinate `eta` in angular
-    /// element `e_theta`.
+    /// element `e_theta` in the uniform layout (see [`Mesh::angle_at`] for
+    /// any layout).
     pub fn angle(&self, e_theta: usize, eta: f64) -> f64 {
         2.0 * PI * (e_theta as f64 + 0.5 * (eta + 1.0)) / self.n_theta as f64
     }
 
-    /// `d phi / d eta` (constant).
+    /// `d phi / d eta` in the uniform layout (constant).
     pub fn dangle_deta(&self) -> f64 {
         PI / self.n_theta as f64
     }
@@ -137,10 +245,18 @@ impl Mesh {
         (s0 + 0.5 * (xi + 1.0) * (s1 - s0), 0.5 * (s1 - s0))
     }
 
-    /// Angle of angular node index `a`.
+    /// Angle of angular node index `a` in the uniform layout (the aligned
+    /// one seen from the container's centre).
     pub fn node_angle(&self, a: usize) -> f64 {
+        self.node_angle_at([0.0, 0.0], a).0
+    }
+
+    /// Angle of angular node index `a` for object centre `x_o`, and its
+    /// gradient in `x_o`.
+    pub fn node_angle_at(&self, x_o: Vec2, a: usize) -> (f64, Vec2) {
         let (e, j) = (a / self.k, a % self.k);
-        self.angle(e, self.gll[j])
+        let (phi, _, g) = self.angle_at(x_o, e, self.gll[j]);
+        (phi, g)
     }
 
     /// Graded radial coordinate of radial node index `r`.
@@ -204,7 +320,7 @@ impl Mesh {
         let n_rad = self.n_rad();
         let s: Vec<f64> = (0..n_rad).map(|r| self.node_s(r)).collect();
         for a in 0..self.n_ang() {
-            let phi = self.node_angle(a);
+            let phi = self.node_angle_at(x_o, a).0;
             let e = [phi.cos(), phi.sin()];
             let l = self.container.ray_distance(x_o, e);
             for (r, &sr) in s.iter().enumerate() {
@@ -224,18 +340,28 @@ impl Mesh {
     }
 
     /// Mesh velocity at the nodes for object centre `x_o` moving at `u`:
-    /// `dx/dt = U + s (dL/dx_o . U) e(phi)` (rays keep their lab angles).
+    /// `dx/dt = U + s (dL/dx_o . U) e(phi)` where the rays keep their lab
+    /// angles, plus `(rho e_perp + s dL/dphi e) (dphi/dx_o . U)` where they
+    /// follow the wall's junctions ([`RayLayout::Aligned`]), with
+    /// `rho = a + s (L - a)`.
     pub fn node_velocities_into(&self, x_o: Vec2, u: Vec2, vx: &mut [f64], vy: &mut [f64]) {
         let n_rad = self.n_rad();
+        let aligned = self.layout != RayLayout::Uniform;
         for a in 0..self.n_ang() {
-            let phi = self.node_angle(a);
+            let (phi, gphi) = self.node_angle_at(x_o, a);
             let e = [phi.cos(), phi.sin()];
             let hit = self.container.ray(x_o, e);
             let dl = hit.dt_dp[0] * u[0] + hit.dt_dp[1] * u[1];
+            let dphi = gphi[0] * u[0] + gphi[1] * u[1];
             for r in 0..n_rad {
                 let s = self.node_s(r);
                 vx[a * n_rad + r] = u[0] + s * dl * e[0];
                 vy[a * n_rad + r] = u[1] + s * dl * e[1];
+                if aligned {
+                    let rho = self.radius + s * (hit.t - self.radius);
+                    vx[a * n_rad + r] += (-rho * e[1] + s * hit.dt_dphi * e[0]) * dphi;
+                    vy[a * n_rad + r] += (rho * e[0] + s * hit.dt_dphi * e[1]) * dphi;
+                }
             }
         }
     }
@@ -252,14 +378,16 @@ impl Mesh {
     /// element `e`, for object centre `x_o`.
     pub fn map(&self, x_o: Vec2, e: usize, xi: f64, eta: f64) -> MapPoint {
         let (et, er) = (e / self.n_r, e % self.n_r);
-        let phi = self.angle(et, eta);
+        let (phi, dphi, _) = self.angle_at(x_o, et, eta);
         let dir = [phi.cos(), phi.sin()];
         let hit = self.container.ray(x_o, dir);
-        self.map_with_ray(x_o, er, xi, dir, hit.t, hit.dt_dphi)
+        self.map_with_ray(x_o, er, xi, dir, hit.t, hit.dt_dphi, dphi)
     }
 
     /// The map given the ray data at the point's angle (`dir`, `L`,
-    /// `dL/dphi`), for radial element `e_r`.
+    /// `dL/dphi`) and the element's `d phi / d eta`, for radial element
+    /// `e_r`.
+    #[allow(clippy::too_many_arguments)]
     pub fn map_with_ray(
         &self,
         x_o: Vec2,
@@ -268,12 +396,12 @@ impl Mesh {
         dir: Vec2,
         l: f64,
         dl_dphi: f64,
+        dphi: f64,
     ) -> MapPoint {
         let (s, ds) = self.s_of(e_r, xi);
         let a = self.radius;
         let rho = a + s * (l - a);
         let perp = [-dir[1], dir[0]];
-        let dphi = self.dangle_deta();
         let x = [x_o[0] + rho * dir[0], x_o[1] + rho * dir[1]];
         let dxi = [ds * (l - a) * dir[0], ds * (l - a) * dir[1]];
         let deta = [
@@ -305,15 +433,16 @@ impl Mesh {
         // Elements `et n_r .. (et + 1) n_r` share their rays: one chunk per
         // angular element, so each ray (direction and container hit) is
         // found once, not once per radial element.
+        let aligned = self.layout != RayLayout::Uniform;
         let fill = |et: usize, g: &mut [f64], mut a: Option<&mut [f64]>| {
             for qj in 0..nq {
-                let phi = self.angle(et, qx[qj]);
+                let (phi, dphi, gphi) = self.angle_at(x_o, et, qx[qj]);
                 let dir = [phi.cos(), phi.sin()];
                 let hit = self.container.ray(x_o, dir);
                 for er in 0..n_r {
                     let ge = &mut g[er * nq2 * GEOM_STRIDE..(er + 1) * nq2 * GEOM_STRIDE];
                     for qi in 0..nq {
-                        let mp = self.map_with_ray(x_o, er, qx[qi], dir, hit.t, hit.dt_dphi);
+                        let mp = self.map_with_ray(x_o, er, qx[qi], dir, hit.t, hit.dt_dphi, dphi);
                         let q = qj * nq + qi;
                         geometry_record(
                             &mut ge[q * GEOM_STRIDE..(q + 1) * GEOM_STRIDE],
@@ -328,6 +457,18 @@ impl Mesh {
                             a[4 * q + 1] = s * dir[0] * hit.dt_dp[1];
                             a[4 * q + 2] = s * dir[1] * hit.dt_dp[0];
                             a[4 * q + 3] = s * dir[1] * hit.dt_dp[1];
+                            if aligned {
+                                // (rho e_perp + s dL/dphi e) (dphi/dx_o)^T
+                                let rho = self.radius + s * (hit.t - self.radius);
+                                let xp = [
+                                    -rho * dir[1] + s * hit.dt_dphi * dir[0],
+                                    rho * dir[0] + s * hit.dt_dphi * dir[1],
+                                ];
+                                a[4 * q] += xp[0] * gphi[0];
+                                a[4 * q + 1] += xp[0] * gphi[1];
+                                a[4 * q + 2] += xp[1] * gphi[0];
+                                a[4 * q + 3] += xp[1] * gphi[1];
+                            }
                         }
                     }
                 }
@@ -381,4 +522,65 @@ pub fn graded_edges(n_r: usize, grading: f64) -> Vec<f64> {
         edges.push(if m + 1 == n_r { 1.0 } else { acc / total });
     }
     edges
+}
+
+/// The ray layout for a container: aligned with the rounded square's 8
+/// junction points (side-arc joins) when every segment can hold an element
+/// (`n_theta >= 9`) and the object is at least as large as the corner radius
+/// (then its centre never reaches a corner's band `|y| > h - c` or
+/// `|x| > h - c`, so the ray at lab angle 0 always meets the right side and
+/// the segment boundaries keep their order); uniform otherwise. Elements
+/// are shared among the segments in proportion to their angles seen from
+/// the container's centre (largest remainders, at least one each).
+fn ray_layout(container: Container, radius: f64, n_theta: usize) -> RayLayout {
+    let Container::RoundedSquare { h, c } = container else {
+        return RayLayout::Uniform;
+    };
+    if n_theta < 9 || radius < c || c <= 0.0 {
+        return RayLayout::Uniform;
+    }
+    let m = h - c;
+    let points = vec![
+        [h, m],
+        [m, h],
+        [-m, h],
+        [-h, m],
+        [-h, -m],
+        [-m, -h],
+        [m, -h],
+        [h, -m],
+    ];
+    let mut bounds: Vec<f64> = (0..=9)
+        .map(|i| Mesh::boundary(&points, [0.0, 0.0], i).0)
+        .collect();
+    bounds[9] = 2.0 * PI;
+    let ext: Vec<f64> = bounds.windows(2).map(|w| w[1] - w[0]).collect();
+    let spare = n_theta - 9;
+    let ideal: Vec<f64> = ext.iter().map(|e| e / (2.0 * PI) * spare as f64).collect();
+    let mut counts: Vec<usize> = ideal.iter().map(|x| 1 + x.floor() as usize).collect();
+    let mut order: Vec<usize> = (0..9).collect();
+    order.sort_by(|&a, &b| {
+        let (ra, rb) = (ideal[a] - ideal[a].floor(), ideal[b] - ideal[b].floor());
+        rb.total_cmp(&ra).then(a.cmp(&b))
+    });
+    let mut left = n_theta - counts.iter().sum::<usize>();
+    for &i in order.iter().cycle() {
+        if left == 0 {
+            break;
+        }
+        counts[i] += 1;
+        left -= 1;
+    }
+    let mut first = Vec::with_capacity(10);
+    let mut acc = 0;
+    for &n in &counts {
+        first.push(acc);
+        acc += n;
+    }
+    first.push(acc);
+    RayLayout::Aligned {
+        points,
+        counts,
+        first,
+    }
 }

@@ -48,10 +48,11 @@ pub use resistance::{Resistance, resistance_matrix};
 
 use crate::fem::{GEOM_STRIDE, Lagrange1d, Tabulation, gauss_legendre};
 use crate::geometry::Vec2;
-use crate::mesh::{Mesh, MeshError};
+use crate::mesh::{Mesh, MeshError, RayLayout};
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
 use rayon::prelude::*;
+use std::f64::consts::PI;
 
 /// Errors from the Stokes solver.
 #[derive(Debug, thiserror::Error)]
@@ -351,12 +352,7 @@ impl StokesSolver {
         let nred0 = nfull - 2 * k1 + 3;
 
         let mut rigid_lever = vec![[0.0; 2]; n_theta * k1];
-        for et in 0..n_theta {
-            for j in 0..k1 {
-                let phi = mesh.angle(et, mesh.gll[j]);
-                rigid_lever[et * k1 + j] = [-mesh.radius * phi.sin(), mesh.radius * phi.cos()];
-            }
-        }
+        levers_into(&mesh, x_o, &mut rigid_lever);
 
         // The full local layout of every element: where each velocity and
         // pressure DOF lives (also the matrix-free operator's map).
@@ -610,6 +606,10 @@ impl StokesSolver {
     /// What moving the object changes besides the quadrature geometry.
     fn moved_to(&mut self, x_o: Vec2) {
         self.x_o = x_o;
+        if self.mesh.layout != RayLayout::Uniform {
+            // the object's nodes slide along its surface with the rays
+            levers_into(&self.mesh, x_o, &mut self.rigid_lever);
+        }
         let (nx, ny) = (&mut self.node_x, &mut self.node_y);
         self.mesh.node_positions_into(x_o, nx, ny);
         self.update_wall_values();
@@ -1301,20 +1301,32 @@ impl StokesSolver {
         self.loads = self.compute_loads();
         // Shift pressure to zero mean over the object surface (circle:
         // ds = a dphi, so the mean is the angular average).
+        // (Elements of an aligned layout differ in angle: each weighs
+        // d phi / d eta, and the mean is over 2 pi.)
         let k = self.k;
         let nq = self.nq;
+        let uniform = self.mesh.layout == RayLayout::Uniform;
         let mut acc = 0.0;
         for et in 0..self.mesh.n_theta {
+            let width = if uniform {
+                1.0
+            } else {
+                self.mesh.angle_at(self.x_o, et, 0.0).1
+            };
             for q in 0..nq {
                 let mut p = 0.0;
                 for j in 0..k {
                     let ap = (et * (k - 1) + j) % self.n_pang;
                     p += self.p1_at_q[q * k + j] * self.p_nodes[ap * self.n_prad];
                 }
-                acc += self.qw[q] * p;
+                acc += width * self.qw[q] * p;
             }
         }
-        let mean = acc / (2.0 * self.mesh.n_theta as f64);
+        let mean = if uniform {
+            acc / (2.0 * self.mesh.n_theta as f64)
+        } else {
+            acc / (2.0 * PI)
+        };
         self.p_shift = mean;
         for p in self.p_nodes.iter_mut() {
             *p -= mean;
@@ -1526,6 +1538,18 @@ impl StokesSolver {
             self.batch.set_element(e, &ue, &pe);
         }
         self.batch.fields(&self.geom, u, p, grad);
+    }
+}
+
+/// The rotation mode's values at the object nodes, `a e_perp(phi)` at node
+/// `j` of angular element `e_theta` (`[e_theta (k + 1) + j]`).
+fn levers_into(mesh: &Mesh, x_o: Vec2, out: &mut [[f64; 2]]) {
+    let k1 = mesh.k + 1;
+    for et in 0..mesh.n_theta {
+        for j in 0..k1 {
+            let phi = mesh.angle_at(x_o, et, mesh.gll[j]).0;
+            out[et * k1 + j] = [-mesh.radius * phi.sin(), mesh.radius * phi.cos()];
+        }
     }
 }
 
