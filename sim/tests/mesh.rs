@@ -166,7 +166,24 @@ fn aligned_rays_pass_through_the_junctions_and_move_with_the_object() {
         panic!("the rounded square is aligned");
     };
     assert_eq!(counts.iter().sum::<usize>(), 20);
-    assert!(counts.iter().all(|&n| n >= 1));
+    for nt in [9, 10, 11, 16, 17, 24, 33, 64, 101] {
+        let RayLayout::Aligned { counts, .. } = Mesh::new(c, 1.0, 3, nt, 3, 2.0).unwrap().layout
+        else {
+            panic!("n_theta = {nt} is aligned");
+        };
+        assert_eq!(counts.iter().sum::<usize>(), nt, "{counts:?}");
+        assert!(counts.iter().all(|&n| n >= 1), "{counts:?}");
+        // mirror-symmetric about the x axis
+        assert!((0..9).all(|m| counts[m] == counts[8 - m]), "{counts:?}");
+    }
+    assert_eq!(
+        Mesh::new(c, 1.0, 3, 8, 3, 2.0).unwrap().layout,
+        RayLayout::Uniform
+    );
+    assert_eq!(
+        Mesh::new(c, 0.25, 3, 20, 3, 2.0).unwrap().layout,
+        RayLayout::Uniform
+    );
     for x_o in [[0.4, 0.3], [-0.7, 0.5], [0.0, -0.85]] {
         let (x, y) = m.node_positions(x_o);
         let n_rad = m.n_rad();

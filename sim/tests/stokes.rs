@@ -218,40 +218,39 @@ fn prescribed_and_free_are_consistent() {
     assert!((u[2] - 0.7).abs() < 1e-10 && u[0].abs() < 1e-10 && u[1].abs() < 1e-10);
 }
 
+/// The resistance matrix's diagonal in the ellipse and the rounded square
+/// converges under refinement to a k = 6, 64 x 6 reference: its largest
+/// relative error falls at every level and ends below 1e-6. Smooth wall
+/// (ellipse), or element edges on the rounded square's junction rays
+/// (`RayLayout::Aligned`), so every element's map is smooth. Before the
+/// aligned layout the rounded square's diagonal changed by 4.4e-3, 2.9e-3
+/// and 8.0e-3 between these levels: no convergence.
 #[test]
 fn ellipse_and_rounded_square_drag_converges() {
     for c in [Container::PAPER_ELLIPSE, Container::PAPER_SQUARE] {
         let x_o = [0.35, 0.25];
+        let reference = resistance_matrix(c, 1.0, x_o, 6, 64, 6, 2.0)
+            .unwrap()
+            .matrix;
         let levels = [(4, 16, 3), (4, 24, 4), (4, 32, 6), (4, 48, 8)];
-        let mut prev: Option<[[f64; 3]; 3]> = None;
-        let mut changes = Vec::new();
+        let mut errors = Vec::new();
         for &(k, nt, nr) in &levels {
             let mesh = Mesh::new(c, 1.0, k, nt, nr, 2.0).unwrap();
             let pts: Vec<f64> = (0..=8).map(|i| -1.0 + i as f64 / 4.0).collect();
             assert!(mesh.min_jacobian(x_o, &pts) > 0.0);
             let r = resistance_matrix(c, 1.0, x_o, k, nt, nr, 2.0).unwrap();
-            if let Some(p) = prev {
-                let d = (0..3)
-                    .map(|i| (r.matrix[i][i] - p[i][i]).abs() / r.matrix[i][i])
-                    .fold(0.0, f64::max);
-                changes.push(d);
-            }
+            let e = (0..3)
+                .map(|i| (r.matrix[i][i] - reference[i][i]).abs() / reference[i][i])
+                .fold(0.0, f64::max);
+            errors.push(e);
             println!(
                 "{c:?} k={k} nt={nt} nr={nr} dofs={} Rxx={:.12e} Ryy={:.12e} Rtt={:.12e}",
                 r.n_dofs, r.matrix[0][0], r.matrix[1][1], r.matrix[2][2]
             );
-            prev = Some(r.matrix);
         }
-        println!("    relative changes {changes:?}");
-        // Smooth wall (ellipse), or element edges on the rounded square's
-        // junction rays (`RayLayout::Aligned`): every element's map is
-        // smooth, and the relative changes of the diagonal fall
-        // monotonically (measured 1.8e-7, 3.0e-8, 6.5e-10 for the ellipse,
-        // 4.0e-6, 2.0e-6, 6.1e-8 for the rounded square). Before the aligned
-        // layout the rounded square's were 4.4e-3, 2.9e-3, 8.0e-3: no
-        // convergence.
-        assert!(changes.windows(2).all(|w| w[1] < w[0]), "{c:?} {changes:?}");
-        assert!(*changes.last().unwrap() < 1e-5, "{c:?} {changes:?}");
+        println!("    relative errors against k = 6 on 64 x 6: {errors:?}");
+        assert!(errors.windows(2).all(|w| w[1] < w[0]), "{c:?} {errors:?}");
+        assert!(*errors.last().unwrap() < 1e-6, "{c:?} {errors:?}");
     }
 }
 

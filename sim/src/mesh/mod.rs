@@ -531,7 +531,8 @@ pub fn graded_edges(n_r: usize, grading: f64) -> Vec<f64> {
 /// `|x| > h - c`, so the ray at lab angle 0 always meets the right side and
 /// the segment boundaries keep their order); uniform otherwise. Elements
 /// are shared among the segments in proportion to their angles seen from
-/// the container's centre (largest remainders, at least one each).
+/// the container's centre (largest remainders, at least one each), the
+/// same number in segments that mirror each other about the x axis.
 fn ray_layout(container: Container, radius: f64, n_theta: usize) -> RayLayout {
     let Container::RoundedSquare { h, c } = container else {
         return RayLayout::Uniform;
@@ -555,22 +556,46 @@ fn ray_layout(container: Container, radius: f64, n_theta: usize) -> RayLayout {
         .collect();
     bounds[9] = 2.0 * PI;
     let ext: Vec<f64> = bounds.windows(2).map(|w| w[1] - w[0]).collect();
-    let spare = n_theta - 9;
-    let ideal: Vec<f64> = ext.iter().map(|e| e / (2.0 * PI) * spare as f64).collect();
-    let mut counts: Vec<usize> = ideal.iter().map(|x| 1 + x.floor() as usize).collect();
-    let mut order: Vec<usize> = (0..9).collect();
+    // Mirror-symmetric about the x axis (segment m and 8 - m alike), so an
+    // object on the axis sees a mesh symmetric about it: the left side
+    // (segment 4) takes its share with the parity that leaves an even
+    // number, and the four pairs share the rest by largest remainders.
+    let per = |e: f64| e / (2.0 * PI) * n_theta as f64;
+    let max4 = n_theta - 8;
+    let mut c4 = (per(ext[4]).round() as usize).clamp(1, max4);
+    if (n_theta - c4) % 2 == 1 {
+        // n_theta - max4 = 8 is even, so c4 < max4 here
+        c4 = if per(ext[4]) > c4 as f64 || c4 == 1 {
+            c4 + 1
+        } else {
+            c4 - 1
+        };
+    }
+    let half = (n_theta - c4) / 2;
+    let spare = half - 4;
+    let total: f64 = ext[..4].iter().sum();
+    let share: Vec<f64> = ext[..4].iter().map(|e| e / total * spare as f64).collect();
+    let mut pair: Vec<usize> = share.iter().map(|x| 1 + x.floor() as usize).collect();
+    let mut order: Vec<usize> = (0..4).collect();
     order.sort_by(|&a, &b| {
-        let (ra, rb) = (ideal[a] - ideal[a].floor(), ideal[b] - ideal[b].floor());
+        let (ra, rb) = (share[a] - share[a].floor(), share[b] - share[b].floor());
         rb.total_cmp(&ra).then(a.cmp(&b))
     });
-    let mut left = n_theta - counts.iter().sum::<usize>();
+    let mut left = half - pair.iter().sum::<usize>();
     for &i in order.iter().cycle() {
         if left == 0 {
             break;
         }
-        counts[i] += 1;
+        pair[i] += 1;
         left -= 1;
     }
+    let counts: Vec<usize> = (0..9)
+        .map(|m| match m {
+            4 => c4,
+            m if m < 4 => pair[m],
+            m => pair[8 - m],
+        })
+        .collect();
     let mut first = Vec::with_capacity(10);
     let mut acc = 0;
     for &n in &counts {
