@@ -131,7 +131,12 @@ fn centred_radial_start_keeps_the_object_at_the_centre() {
 }
 
 /// Free off-centre radial start: the object moves (the fixed-point
-/// approach starts), the forces balance and lam1 stays physical.
+/// approach starts), the forces balance and lam1 stays physical. The
+/// balance holds to the Stokes solve's tolerance: the time stepper's GMRES
+/// stops at the relative residual 1e-8 (`Reuse::default`), and the net
+/// force reaches 7.2e-9 of the active scale here (1e-10 before session 5's
+/// looser tolerance; a direct solve balances to round-off, test
+/// `free_object_force_and_torque_vanish`).
 #[test]
 fn off_centre_radial_start_moves_the_free_object() {
     let mut s = stepper(
@@ -153,7 +158,7 @@ fn off_centre_radial_start_moves_the_free_object() {
             .max(f.loads.active[1].abs())
             .max(1.0);
         assert!(
-            tot[0].abs() < 1e-9 * scale && tot[1].abs() < 1e-9 * scale,
+            tot[0].abs() < 1e-7 * scale && tot[1].abs() < 1e-7 * scale,
             "{tot:?}"
         );
         assert!(f.lam1_min >= 0.0 && f.lam1_max <= 0.5);

@@ -259,14 +259,14 @@ fn step_bench_splits_the_step_and_stability_trials_tell_stable_from_unstable() {
 }
 
 /// The time stepper's Stokes solves reuse an older factorization as a GMRES
-/// preconditioner to the relative residual `Reuse::default().tol` (1e-10),
-/// and its D solves theirs as a PCG preconditioner (to 1e-12); over 300
+/// preconditioner to the relative residual `Reuse::default().tol` (1e-8),
+/// and its D solves theirs as a PCG preconditioner (to 1e-10); over 300
 /// steps of the default scene (k = 3, 24 x 4, dt = 0.1, the fast transient
-/// from lam1 = 0.499) the object centre stays within 1e-10 and D within
-/// 1e-9 of factorizations at every step (measured 2e-13 and 1e-11; over
-/// the whole t = 1000 of the main job the Stokes tolerance moved r_o by
-/// 4e-11 against 1e-13, and the time-discretisation error is 2e-5 at this
-/// dt).
+/// from lam1 = 0.499) the object centre stays within 1e-9 and D within
+/// 1e-8 of factorizations at every step (measured 1.4e-10 and 7.7e-10; with
+/// the tighter 1e-10 and 1e-12 of session 4, 2e-12 and 5e-12; over the
+/// whole t = 1000 of the main job the looser tolerances moved r_o by
+/// 2.1e-8, and the time-discretisation error is 2e-5 at this dt).
 #[test]
 fn reused_factorizations_follow_fresh_ones_at_every_step() {
     use activenem_sim::simulation::params_at;
@@ -311,6 +311,6 @@ fn reused_factorizations_follow_fresh_ones_at_every_step() {
     println!(
         "{its} GMRES and {pcg} PCG iterations in 300 steps; |dx_o| = {dx:.2e}, max |dD| = {dd:.2e}"
     );
-    assert!(dx < 1e-10, "object centre differs by {dx:.2e}");
-    assert!(dd < 1e-9, "D differs by {dd:.2e}");
+    assert!(dx < 1e-9, "object centre differs by {dx:.2e}");
+    assert!(dd < 1e-8, "D differs by {dd:.2e}");
 }

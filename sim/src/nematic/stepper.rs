@@ -308,8 +308,12 @@ pub struct DPreconditioner {
 const D_MAX_AGE: u64 = 200;
 /// Most PCG iterations before the D system is factored afresh.
 const D_MAX_ITERATIONS: usize = 10;
-/// Relative residual the D system's PCG reaches, per component.
-const D_TOL: f64 = 1e-12;
+/// Relative residual the D system's PCG reaches, per component: 1e-10
+/// (1e-12 until session 5) takes 1.56 instead of 2.34 iterations per step in
+/// the transient (`activenem bench step`); with the Stokes tolerance at 1e-8
+/// the two moved r_o by at most 2.1e-8 over the main job's t = 1000, and
+/// r_eq of the fixed-point scene keeps its 10 digits.
+const D_TOL: f64 = 1e-10;
 
 /// Whether the D solves reuse an older factorization: yes, unless
 /// `ACTIVENEM_D_REUSE=0` (a factorization every step, to compare).

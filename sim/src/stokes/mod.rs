@@ -98,20 +98,21 @@ pub struct Reuse {
 }
 
 impl Default for Reuse {
-    /// 200 solves, 10 iterations, 1e-10: in the time stepper GMRES needs
-    /// about 1.9 iterations per step in the fast transient (the `GMRES`
-    /// column of `activenem bench step`, steps 20 to 320; 4.5 at 1e-13
-    /// with a linear start and a true-residual stop) and one per step once
-    /// the object slows down. Over the main job (t = 1000 of the default
-    /// scene) the object's r_o differs from the run at 1e-13 by at most
-    /// 4e-11, and over 300 steps from a factorization at every step by
-    /// 2e-12 (test `reused_factorizations_follow_fresh_ones_at_every_step`),
-    /// far below the time-discretisation error (2e-5 at dt = 0.1).
+    /// 200 solves, 10 iterations, 1e-8: in the time stepper GMRES needs
+    /// about 1.2 iterations per step in the fast transient (the `GMRES`
+    /// column of `activenem bench step`, steps 20 to 320; 1.8 at 1e-10,
+    /// 4.5 at 1e-13 with a linear start and a true-residual stop), and the
+    /// quadratic start alone often meets it once the object slows down.
+    /// Over the main job (t = 1000 of the default scene) r_o moved by 1.1e-9
+    /// from 1e-10 to 1e-8 (by 4e-11 from 1e-13 to 1e-10), and over 300
+    /// steps it stays within 1e-9 of a factorization at every step (test
+    /// `reused_factorizations_follow_fresh_ones_at_every_step`), far below
+    /// the time-discretisation error (2e-5 at dt = 0.1).
     fn default() -> Self {
         Self {
             max_age: 200,
             max_iterations: 10,
-            tol: 1e-10,
+            tol: 1e-8,
         }
     }
 }
@@ -1511,8 +1512,10 @@ impl StokesSolver {
 
     /// Loads on the object from the weak-form residual of the rigid modes
     /// (using the solver's pinned pressure, for which the parts of a free
-    /// DOF sum to zero to round-off). For a prescribed DOF the force needed to
-    /// hold it is minus the total.
+    /// DOF sum to zero to round-off after a direct solve, and to the
+    /// tolerance after a GMRES one: 1e-8 of the active scale with
+    /// [`Reuse::default`]). For a prescribed DOF the force needed to hold it
+    /// is minus the total.
     pub fn loads(&self) -> ObjectLoads {
         self.loads
     }
