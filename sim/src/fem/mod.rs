@@ -262,6 +262,21 @@ pub fn geometry_record(out: &mut [f64], x: [f64; 2], jac: [[f64; 2]; 2], w: f64)
     det
 }
 
+/// `out = a b`, `out` column-major `a.nrows() x b.ncols()`: one
+/// sequential GEMM (faer's SIMD kernels) for the batched element operators,
+/// where the calling loops already run in parallel or the product is too
+/// small to split.
+pub fn gemm(out: &mut [f64], a: faer::MatRef<'_, f64>, b: faer::MatRef<'_, f64>) {
+    faer::linalg::matmul::matmul(
+        faer::MatMut::from_column_major_slice_mut(out, a.nrows(), b.ncols()),
+        faer::Accum::Replace,
+        a,
+        b,
+        1.0,
+        faer::Par::Seq,
+    );
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

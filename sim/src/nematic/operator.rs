@@ -2,14 +2,14 @@
 //! their SPD combination `c M + d_T K` with one symbolic Cholesky analysis
 //! per mesh topology, and the element quadrature geometry they need.
 
-use crate::fem::{GEOM_STRIDE, Lagrange1d, Tabulation, gauss_legendre};
+use crate::fem::{GEOM_STRIDE, Lagrange1d, Tabulation, gauss_legendre, gemm};
 use crate::geometry::Vec2;
 use crate::mesh::Mesh;
 use crate::stokes::{PermutedLower, dot};
 use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::matmul::matmul;
+
 use faer::sparse::linalg::cholesky::{LltRef, SymbolicCholesky};
-use faer::{Accum, Conj, MatMut, MatRef, Par, Side};
+use faer::{Conj, MatMut, MatRef, Par, Side};
 use rayon::prelude::*;
 
 /// Geometry at every quadrature point for one object position: the records
@@ -247,21 +247,15 @@ impl DOperator {
                     }
                     let (m, kk) = buf.split_at_mut(nb * nb);
                     let v = MatRef::from_column_major_slice(&tab.val[..nb * nq2], nb, nq2);
-                    matmul(
-                        MatMut::from_column_major_slice_mut(m, nb, nb),
-                        Accum::Replace,
+                    gemm(
+                        m,
                         v,
                         MatRef::from_column_major_slice(&*vw, nb, nq2).transpose(),
-                        1.0,
-                        Par::Seq,
                     );
-                    matmul(
-                        MatMut::from_column_major_slice_mut(kk, nb, nb),
-                        Accum::Replace,
+                    gemm(
+                        kk,
                         MatRef::from_column_major_slice(&*gm, nb, 2 * nq2),
                         MatRef::from_column_major_slice(&*gw, nb, 2 * nq2).transpose(),
-                        1.0,
-                        Par::Seq,
                     );
                     for a in 0..nb {
                         for b in 0..a {
@@ -558,13 +552,10 @@ impl DBatch {
             }
         }
         let b = MatRef::from_column_major_slice(&self.b_ref, 3 * nq2, nb);
-        matmul(
-            MatMut::from_column_major_slice_mut(&mut self.g, 3 * nq2, 2 * ne),
-            Accum::Replace,
+        gemm(
+            &mut self.g,
             b,
             MatRef::from_column_major_slice(&self.u, nb, 2 * ne),
-            1.0,
-            Par::Seq,
         );
         for (col, gc) in self.g.chunks_exact_mut(3 * nq2).enumerate() {
             let e = col / 2;
@@ -581,13 +572,10 @@ impl DBatch {
                 gb[q] = g[4] * gx + g[5] * gy;
             }
         }
-        matmul(
-            MatMut::from_column_major_slice_mut(&mut self.y, nb, 2 * ne),
-            Accum::Replace,
+        gemm(
+            &mut self.y,
             b.transpose(),
             MatRef::from_column_major_slice(&self.g, 3 * nq2, 2 * ne),
-            1.0,
-            Par::Seq,
         );
         out.fill(0.0);
         for (e, conn) in elements.chunks_exact(nb).enumerate() {

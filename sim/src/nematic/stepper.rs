@@ -275,18 +275,50 @@ pub struct Stepper {
     d_reuse: bool,
     /// The PCG guess and solution of the D system, both components.
     d_guess: Vec<f64>,
-    /// D at level n - 2 (valid if `has_older`), for the PCG's quadratic
-    /// start; solver memory, not part of the SBDF2 state.
-    d_older: Vec<f64>,
-    /// Whether `d_older` holds level n - 2.
-    has_older: bool,
-    /// The closure's `b` at level n - 2's points (valid if `has_b_older`),
-    /// for the linear extrapolation that warm-starts the closure.
-    b_older: Vec<f64>,
-    /// Whether `b_older` holds a closure result.
-    has_b_older: bool,
+    /// D at level n - 2, for the PCG's quadratic start; solver memory, not
+    /// part of the SBDF2 state.
+    d_older: OlderLevel,
+    /// The closure's `b` one level before the state's `b_warm`, for the
+    /// linear extrapolation that warm-starts the closure.
+    b_older: OlderLevel,
     /// `M comb` on the new mesh, both components.
     mcomb: Vec<f64>,
+}
+
+/// A vector of solver memory one level older than the state's (the starts
+/// of the D PCG and the closure extrapolate from it), valid once that level
+/// exists; checkpoints keep it so a resumed run starts exactly the same.
+#[derive(Debug, Clone)]
+struct OlderLevel {
+    values: Vec<f64>,
+    valid: bool,
+}
+
+impl OlderLevel {
+    fn new(n: usize) -> Self {
+        Self {
+            values: vec![0.0; n],
+            valid: false,
+        }
+    }
+
+    fn get(&self) -> Option<&[f64]> {
+        self.valid.then_some(&self.values[..])
+    }
+
+    /// Takes `v` (a checkpoint's `name`), valid if the level exists.
+    fn restore(&mut self, name: &'static str, v: &[f64], valid: bool) -> Result<(), StepError> {
+        if v.len() != self.values.len() {
+            return Err(StepError::Length {
+                name,
+                got: v.len(),
+                want: self.values.len(),
+            });
+        }
+        self.values.copy_from_slice(v);
+        self.valid = valid;
+        Ok(())
+    }
 }
 
 /// The input of the D system's preconditioning factorization: the object
@@ -439,10 +471,8 @@ impl Stepper {
             d_pre: None,
             d_reuse: d_reuse(),
             d_guess: vec![0.0; 2 * n],
-            d_older: vec![0.0; 2 * n],
-            has_older: false,
-            b_older: vec![0.0; nqt],
-            has_b_older: false,
+            d_older: OlderLevel::new(2 * n),
+            b_older: OlderLevel::new(nqt),
             mcomb: vec![0.0; 2 * n],
             mesh,
         })
@@ -494,8 +524,8 @@ impl Stepper {
         // without a restored memory the next solves factor afresh
         self.stokes.forget_memory();
         self.d_pre = None;
-        self.has_older = false;
-        self.has_b_older = false;
+        self.d_older.valid = false;
+        self.b_older.valid = false;
         Ok(())
     }
 
@@ -566,13 +596,13 @@ impl Stepper {
         // (2 b^(n-1) - b^(n-2)), so Halley's first step is already below its
         // tolerance at most points; a start that is not positive and finite
         // falls back to the cold guess inside the closure.
-        if self.has_b_older {
+        if self.b_older.valid {
             for ((b, &w), &o) in self
                 .fields
                 .b
                 .iter_mut()
                 .zip(&self.state.b_warm)
-                .zip(&self.b_older)
+                .zip(&self.b_older.values)
             {
                 *b = 2.0 * w - o;
             }
@@ -748,16 +778,16 @@ impl Stepper {
 
         // shift levels
         let st = &mut self.state;
-        std::mem::swap(&mut self.d_older, &mut st.d_prev);
-        self.has_older = st.has_prev;
+        std::mem::swap(&mut self.d_older.values, &mut st.d_prev);
+        self.d_older.valid = st.has_prev;
         std::mem::swap(&mut st.d_prev, &mut st.d);
         st.d.copy_from_slice(&self.rhs);
         std::mem::swap(&mut st.b_prev, &mut self.b_now);
         st.x_o_prev = st.x_o;
         st.x_o = x_next;
         st.u_prev = flow.u;
-        std::mem::swap(&mut self.b_older, &mut st.b_warm);
-        self.has_b_older = st.has_prev;
+        std::mem::swap(&mut self.b_older.values, &mut st.b_warm);
+        self.b_older.valid = st.has_prev;
         st.b_warm.copy_from_slice(&self.fields.b);
         st.has_prev = true;
         st.step += 1;
@@ -784,12 +814,12 @@ impl Stepper {
             // 2 D^n - D^(n-1), or D^n). Quadratic instead of linear took
             // PCG from 2.92 to 2.34 iterations per step (`activenem bench step`).
             let st = &self.state;
-            if st.has_prev && self.has_older {
+            if st.has_prev && self.d_older.valid {
                 for (((g, &a), &b), &c) in guess
                     .iter_mut()
                     .zip(&st.d)
                     .zip(&st.d_prev)
-                    .zip(&self.d_older)
+                    .zip(&self.d_older.values)
                 {
                     *g = 3.0 * (a - b) + c;
                 }
@@ -845,46 +875,30 @@ impl Stepper {
     /// D at level n - 2, the third level of the D PCG's start (for a
     /// checkpoint; `None` before the third level).
     pub fn d_older(&self) -> Option<&[f64]> {
-        self.has_older.then_some(&self.d_older[..])
+        self.d_older.get()
     }
 
     /// Restores level n - 2 of D from a checkpoint (after
     /// [`Stepper::set_state`]), so the resumed run starts its PCG exactly as
     /// the uninterrupted one.
     pub fn restore_d_older(&mut self, d_older: &[f64]) -> Result<(), StepError> {
-        if d_older.len() != self.d_older.len() {
-            return Err(StepError::Length {
-                name: "d_older",
-                got: d_older.len(),
-                want: self.d_older.len(),
-            });
-        }
-        self.d_older.copy_from_slice(d_older);
-        self.has_older = self.state.has_prev;
-        Ok(())
+        self.d_older
+            .restore("d_older", d_older, self.state.has_prev)
     }
 
     /// The closure's `b` one level before the state's `b_warm`, the second
     /// level of the closure's warm start (for a checkpoint; `None` before it
     /// exists).
     pub fn b_older(&self) -> Option<&[f64]> {
-        self.has_b_older.then_some(&self.b_older[..])
+        self.b_older.get()
     }
 
     /// Restores [`Stepper::b_older`] from a checkpoint (after
     /// [`Stepper::set_state`]), so the resumed run warm-starts its closure
     /// exactly as the uninterrupted one.
     pub fn restore_b_older(&mut self, b_older: &[f64]) -> Result<(), StepError> {
-        if b_older.len() != self.b_older.len() {
-            return Err(StepError::Length {
-                name: "b_older",
-                got: b_older.len(),
-                want: self.b_older.len(),
-            });
-        }
-        self.b_older.copy_from_slice(b_older);
-        self.has_b_older = self.state.has_prev;
-        Ok(())
+        self.b_older
+            .restore("b_older", b_older, self.state.has_prev)
     }
 
     /// What the D system's held factorization was factored from (for a

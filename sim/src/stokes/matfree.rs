@@ -20,9 +20,9 @@
 //! loop.
 
 use super::Full;
-use crate::fem::{GEOM_STRIDE, Tabulation};
-use faer::linalg::matmul::matmul;
-use faer::{Accum, MatMut, MatRef, Par};
+use crate::fem::{GEOM_STRIDE, Tabulation, gemm};
+
+use faer::MatRef;
 
 /// Reference operators and work arrays of the batched operator, allocated
 /// once per mesh topology.
@@ -108,13 +108,10 @@ impl BatchWork {
                 tb[q] = r[4] * a0 + r[5] * a1;
             }
         }
-        matmul(
-            MatMut::from_column_major_slice_mut(&mut self.y, nbv, 2 * ne),
-            Accum::Replace,
+        gemm(
+            &mut self.y,
             MatRef::from_column_major_slice(&self.a_ref, 2 * nq2, nbv).transpose(),
             MatRef::from_column_major_slice(&self.g, 2 * nq2, 2 * ne),
-            1.0,
-            Par::Seq,
         );
         for e in 0..ne {
             let f = &mut edata[(e + 1) * dl - nfull..(e + 1) * dl];
@@ -152,13 +149,10 @@ impl BatchWork {
         let ne = self.xp.len() / nbp;
         let uref = MatRef::from_column_major_slice(&self.u, nbv, 2 * ne);
         if let Some(u) = u {
-            matmul(
-                MatMut::from_column_major_slice_mut(&mut self.uval, nq2, 2 * ne),
-                Accum::Replace,
+            gemm(
+                &mut self.uval,
                 MatRef::from_column_major_slice(&self.v_ref, nq2, nbv),
                 uref,
-                1.0,
-                Par::Seq,
             );
             for e in 0..ne {
                 for q in 0..nq2 {
@@ -169,23 +163,17 @@ impl BatchWork {
             }
         }
         if let Some(p) = p {
-            matmul(
-                MatMut::from_column_major_slice_mut(p, nq2, ne),
-                Accum::Replace,
+            gemm(
+                p,
                 MatRef::from_column_major_slice(&self.psi, nq2, nbp),
                 MatRef::from_column_major_slice(&self.xp, nbp, ne),
-                1.0,
-                Par::Seq,
             );
         }
         if let Some(grad) = grad {
-            matmul(
-                MatMut::from_column_major_slice_mut(&mut self.g, 2 * nq2, 2 * ne),
-                Accum::Replace,
+            gemm(
+                &mut self.g,
                 MatRef::from_column_major_slice(&self.a_ref, 2 * nq2, nbv),
                 uref,
-                1.0,
-                Par::Seq,
             );
             for e in 0..ne {
                 let gx = &self.g[2 * e * 2 * nq2..(2 * e + 1) * 2 * nq2];
@@ -213,21 +201,15 @@ impl BatchWork {
         let ne = self.xp.len() / nbp;
         let a = MatRef::from_column_major_slice(&self.a_ref, 2 * nq2, nbv);
         let psi = MatRef::from_column_major_slice(&self.psi, nq2, nbp);
-        matmul(
-            MatMut::from_column_major_slice_mut(&mut self.g, 2 * nq2, 2 * ne),
-            Accum::Replace,
+        gemm(
+            &mut self.g,
             a,
             MatRef::from_column_major_slice(&self.u, nbv, 2 * ne),
-            1.0,
-            Par::Seq,
         );
-        matmul(
-            MatMut::from_column_major_slice_mut(&mut self.pv, nq2, ne),
-            Accum::Replace,
+        gemm(
+            &mut self.pv,
             psi,
             MatRef::from_column_major_slice(&self.xp, nbp, ne),
-            1.0,
-            Par::Seq,
         );
         for (e, (ge, pe)) in self
             .g
@@ -251,21 +233,15 @@ impl BatchWork {
                 pe[q] = wdiv;
             }
         }
-        matmul(
-            MatMut::from_column_major_slice_mut(&mut self.y, nbv, 2 * ne),
-            Accum::Replace,
+        gemm(
+            &mut self.y,
             a.transpose(),
             MatRef::from_column_major_slice(&self.g, 2 * nq2, 2 * ne),
-            1.0,
-            Par::Seq,
         );
-        matmul(
-            MatMut::from_column_major_slice_mut(&mut self.yp, nbp, ne),
-            Accum::Replace,
+        gemm(
+            &mut self.yp,
             psi.transpose(),
             MatRef::from_column_major_slice(&self.pv, nq2, ne),
-            1.0,
-            Par::Seq,
         );
     }
 }

@@ -46,11 +46,11 @@ pub use linsolve::{LinearSolver, supernodal_threshold};
 use matfree::{BatchWork, MatrixFree};
 pub use resistance::{Resistance, resistance_matrix};
 
-use crate::fem::{GEOM_STRIDE, Lagrange1d, Tabulation, gauss_legendre};
+use crate::fem::{GEOM_STRIDE, Lagrange1d, Tabulation, gauss_legendre, gemm};
 use crate::geometry::Vec2;
 use crate::mesh::{Mesh, MeshError, RayLayout};
-use faer::linalg::matmul::matmul;
-use faer::{Accum, MatMut, MatRef, Par};
+
+use faer::MatRef;
 use rayon::prelude::*;
 use std::f64::consts::PI;
 
@@ -1723,29 +1723,14 @@ fn matrix_kernel(
     {
         let lhs = MatRef::from_column_major_slice(lm, nbv, ncol);
         let rhs = MatRef::from_column_major_slice(&*rm, r3, ncol);
-        let dst = MatMut::from_column_major_slice_mut(kv, nbv, r3);
-        matmul(dst, Accum::Replace, lhs, rhs.transpose(), 1.0, Par::Seq);
+        gemm(kv, lhs, rhs.transpose());
     }
     {
         let p = MatRef::from_column_major_slice(pm, nbp, nq2);
         let l = MatRef::from_column_major_slice(lm, nbv, ncol);
         let (bx, by) = bp.split_at_mut(nbp * nbv);
-        matmul(
-            MatMut::from_column_major_slice_mut(bx, nbp, nbv),
-            Accum::Replace,
-            p,
-            l.subcols(0, nq2).transpose(),
-            1.0,
-            Par::Seq,
-        );
-        matmul(
-            MatMut::from_column_major_slice_mut(by, nbp, nbv),
-            Accum::Replace,
-            p,
-            l.subcols(nq2, nq2).transpose(),
-            1.0,
-            Par::Seq,
-        );
+        gemm(bx, p, l.subcols(0, nq2).transpose());
+        gemm(by, p, l.subcols(nq2, nq2).transpose());
     }
     // kv column-major nbv x 3 nbv: block b, entry (l, m) at l + nbv (b nbv + m).
     let kb = |b: usize, l: usize, m: usize| kv[l + nbv * (b * nbv + m)];
