@@ -3,14 +3,17 @@
 //!
 //! - [`classify::analyze_series`]: the per-run analysis, a pure function on
 //!   arrays ([`series::RunSeries`]).
-//! - [`read::read_run`]: a run folder's tables through polars lazy scans.
+//! - [`read::read_run`]: a run folder's tables through the parquet crate's Arrow reader.
 //! - [`analyze_runs`]: many run folders to `summary.parquet`, `report.md`
 //!   and `plots/`, with the parameter study across them.
+//! - [`paper::fixed_point_headlines`]: a run's headline numbers beside the
+//!   paper's (`data/reference/paper.json`).
 //! - [`plot`]: the figures, and generic charts other stages call
 //!   ([`plot::work_precision_chart`], [`plot::line_chart`]).
 
 pub mod classify;
 pub mod error;
+pub mod paper;
 pub mod params;
 pub mod plot;
 pub mod read;

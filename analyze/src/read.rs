@@ -1,11 +1,18 @@
-//! Reading a run folder's tables with polars (lazy scans of the Parquet
-//! files), checking that they are the tables `track` writes and belong to
-//! one run. Every error names the file.
+//! Reading a run folder's tables with the parquet crate's Arrow reader,
+//! checking that they are the tables `track` writes and belong to one run.
+//! Every error names the file. The tables are small (one row per output
+//! frame or event), so each is read whole and sorted here.
 
 use crate::error::AnalyzeError;
 use crate::series::{Event, RunSeries};
 use activenem_schemas::scenario::Scenario;
-use polars::prelude::*;
+use arrow_array::cast::AsArray;
+use arrow_array::types::Float64Type;
+use arrow_array::{Array, RecordBatch};
+use arrow_cast::cast;
+use arrow_schema::DataType;
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use std::collections::BTreeMap;
 use std::fs::File;
 use std::path::{Path, PathBuf};
 
@@ -43,18 +50,9 @@ fn file_info(path: &Path) -> Result<FileInfo, AnalyzeError> {
             path: path.to_path_buf(),
         });
     }
-    let file = File::open(path).map_err(|e| AnalyzeError::Unreadable {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
-    // arrow-rs keeps the table's key-value metadata inside the encoded
-    // Arrow schema, which polars does not expose: read it with the parquet
-    // crate (footer only, no rows).
-    let builder = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file)
-        .map_err(|e| AnalyzeError::Unreadable {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
+    // The footer only, no rows. arrow-rs keeps the table's key-value
+    // metadata inside the encoded Arrow schema.
+    let builder = open(path)?;
     let kv = builder.schema().metadata();
     let get = |k: &str| kv.get(k).cloned().unwrap_or_default();
     let info = FileInfo {
@@ -65,6 +63,16 @@ fn file_info(path: &Path) -> Result<FileInfo, AnalyzeError> {
     Ok(info)
 }
 
+/// A Parquet file opened for reading (the footer parsed).
+fn open(path: &Path) -> Result<ParquetRecordBatchReaderBuilder<File>, AnalyzeError> {
+    let unreadable = |message: String| AnalyzeError::Unreadable {
+        path: path.to_path_buf(),
+        message,
+    };
+    let file = File::open(path).map_err(|e| unreadable(e.to_string()))?;
+    ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| unreadable(e.to_string()))
+}
+
 /// Which kind of column a table needs.
 #[derive(Clone, Copy)]
 enum Kind {
@@ -72,34 +80,70 @@ enum Kind {
     Text,
 }
 
-/// A lazy scan of `path`, after checking it has `columns` of the right kinds.
-fn scan(
+/// One column read whole.
+enum Column {
+    Number(Vec<f64>),
+    Text(Vec<String>),
+}
+
+/// A table's needed columns, read whole, by name.
+struct Table {
+    columns: BTreeMap<String, Column>,
+    rows: usize,
+}
+
+impl Table {
+    fn numbers(&self, name: &str) -> &[f64] {
+        match self.columns.get(name) {
+            Some(Column::Number(v)) => v,
+            _ => &[],
+        }
+    }
+
+    fn texts(&self, name: &str) -> &[String] {
+        match self.columns.get(name) {
+            Some(Column::Text(v)) => v,
+            _ => &[],
+        }
+    }
+}
+
+/// Reads `columns` of `path` whole, after checking each exists with the
+/// right kind (any integer or float type is a number; text may be plain or
+/// dictionary-encoded). Numbers are cast to f64 (nulls become NaN), texts
+/// to strings (nulls become empty).
+fn read_table(
     path: &Path,
     table: &'static str,
     columns: &[(&str, Kind)],
-) -> Result<LazyFrame, AnalyzeError> {
-    let unreadable = |e: PolarsError| AnalyzeError::Unreadable {
+) -> Result<Table, AnalyzeError> {
+    let unreadable = |message: String| AnalyzeError::Unreadable {
         path: path.to_path_buf(),
-        message: e.to_string(),
+        message,
     };
-    let pl_path = PlRefPath::try_from_path(path).map_err(unreadable)?;
-    let args = ScanArgsParquet {
-        glob: false,
-        ..Default::default()
-    };
-    let mut lf = LazyFrame::scan_parquet(pl_path, args).map_err(unreadable)?;
-    let schema = lf.collect_schema().map_err(unreadable)?;
+    let builder = open(path)?;
+    let schema = builder.schema().clone();
     for (name, kind) in columns {
-        let Some(dt) = schema.get(name) else {
+        let Ok(field) = schema.field_with_name(name) else {
             return Err(AnalyzeError::Mismatch {
                 path: path.to_path_buf(),
                 table,
                 message: format!("column `{name}` is missing"),
             });
         };
+        let dt = field.data_type();
+        let text = |dt: &DataType| {
+            matches!(
+                dt,
+                DataType::Utf8 | DataType::LargeUtf8 | DataType::Utf8View
+            )
+        };
         let fits = match kind {
-            Kind::Number => dt.is_primitive_numeric(),
-            Kind::Text => matches!(dt, DataType::String),
+            Kind::Number => dt.is_numeric(),
+            Kind::Text => match dt {
+                DataType::Dictionary(_, v) => text(v),
+                other => text(other),
+            },
         };
         if !fits {
             return Err(AnalyzeError::Mismatch {
@@ -115,57 +159,73 @@ fn scan(
             });
         }
     }
-    Ok(lf)
-}
-
-fn collect(lf: LazyFrame, path: &Path) -> Result<DataFrame, AnalyzeError> {
-    lf.collect().map_err(|e| AnalyzeError::Unreadable {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })
-}
-
-fn f64_column(df: &DataFrame, name: &str, path: &Path) -> Result<Vec<f64>, AnalyzeError> {
-    let err = |e: PolarsError| AnalyzeError::Unreadable {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    };
-    let c = df.column(name).map_err(err)?;
-    Ok(c.f64()
-        .map_err(err)?
+    let reader = builder.build().map_err(|e| unreadable(e.to_string()))?;
+    let mut out: BTreeMap<String, Column> = columns
         .iter()
-        .map(|v| v.unwrap_or(f64::NAN))
-        .collect())
+        .map(|(name, kind)| {
+            let c = match kind {
+                Kind::Number => Column::Number(Vec::new()),
+                Kind::Text => Column::Text(Vec::new()),
+            };
+            (name.to_string(), c)
+        })
+        .collect();
+    let mut rows = 0;
+    for batch in reader {
+        let batch: RecordBatch = batch.map_err(|e| unreadable(e.to_string()))?;
+        rows += batch.num_rows();
+        for (name, _) in columns {
+            let Some(array) = batch.column_by_name(name) else {
+                return Err(unreadable(format!(
+                    "column `{name}` is missing from a row group"
+                )));
+            };
+            match out.get_mut(*name) {
+                Some(Column::Number(v)) => {
+                    let a =
+                        cast(array, &DataType::Float64).map_err(|e| unreadable(e.to_string()))?;
+                    let a = a.as_primitive::<Float64Type>();
+                    v.extend(
+                        (0..a.len()).map(|i| if a.is_null(i) { f64::NAN } else { a.value(i) }),
+                    );
+                }
+                Some(Column::Text(v)) => {
+                    let a = cast(array, &DataType::Utf8).map_err(|e| unreadable(e.to_string()))?;
+                    let a = a.as_string::<i32>();
+                    v.extend((0..a.len()).map(|i| {
+                        if a.is_null(i) {
+                            String::new()
+                        } else {
+                            a.value(i).to_string()
+                        }
+                    }));
+                }
+                None => {}
+            }
+        }
+    }
+    Ok(Table { columns: out, rows })
 }
 
-fn str_column(df: &DataFrame, name: &str, path: &Path) -> Result<Vec<String>, AnalyzeError> {
-    let err = |e: PolarsError| AnalyzeError::Unreadable {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    };
-    let c = df.column(name).map_err(err)?;
-    Ok(c.str()
-        .map_err(err)?
-        .iter()
-        .map(|v| v.unwrap_or("").to_string())
-        .collect())
+/// The permutation that sorts `t` ascending (stable; NaN last).
+fn order_by(t: &[f64]) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..t.len()).collect();
+    idx.sort_by(|&a, &b| t[a].total_cmp(&t[b]));
+    idx
 }
 
-fn u64_column(df: &DataFrame, name: &str, path: &Path) -> Result<Vec<u64>, AnalyzeError> {
-    let err = |e: PolarsError| AnalyzeError::Unreadable {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    };
-    let c = df
-        .column(name)
-        .map_err(err)?
-        .cast(&DataType::UInt64)
-        .map_err(err)?;
-    Ok(c.u64()
-        .map_err(err)?
-        .iter()
-        .map(|v| v.unwrap_or(0))
-        .collect())
+/// `v` in the order `idx`.
+fn permuted<T: Clone>(v: &[T], idx: &[usize]) -> Vec<T> {
+    idx.iter().map(|&i| v[i].clone()).collect()
+}
+
+/// The number of rows per distinct key, sorted by key.
+fn counts<K: Ord + Clone>(keys: impl Iterator<Item = K>) -> Vec<(K, u64)> {
+    let mut m: BTreeMap<K, u64> = BTreeMap::new();
+    for k in keys {
+        *m.entry(k).or_default() += 1;
+    }
+    m.into_iter().collect()
 }
 
 const OBJECT_COLUMNS: [&str; 11] = [
@@ -209,32 +269,23 @@ pub fn read_run(dir: &Path) -> Result<RunTables, AnalyzeError> {
         }
     }
 
-    // Object table.
+    // Object table, sorted by time.
     let cols: Vec<(&str, Kind)> = OBJECT_COLUMNS.iter().map(|c| (*c, Kind::Number)).collect();
-    let lf = scan(&obj_path, "object", &cols)?;
-    let df = collect(
-        lf.select(
-            OBJECT_COLUMNS
-                .iter()
-                .map(|c| col(*c).cast(DataType::Float64))
-                .collect::<Vec<_>>(),
-        )
-        .sort(["t"], SortMultipleOptions::default()),
-        &obj_path,
-    )?;
-    let get = |name: &str| f64_column(&df, name, &obj_path);
+    let obj = read_table(&obj_path, "object", &cols)?;
+    let idx = order_by(obj.numbers("t"));
+    let get = |name: &str| permuted(obj.numbers(name), &idx);
     let series = RunSeries {
-        t: get("t")?,
-        x: get("x")?,
-        y: get("y")?,
-        u_x: get("u_x")?,
-        u_y: get("u_y")?,
-        m_o: get("m_o")?,
-        lam1_min: get("lam1_min")?,
-        lam1_max: get("lam1_max")?,
-        u_max: get("u_max")?,
-        n_plus: get("n_plus")?,
-        n_minus: get("n_minus")?,
+        t: get("t"),
+        x: get("x"),
+        y: get("y"),
+        u_x: get("u_x"),
+        u_y: get("u_y"),
+        m_o: get("m_o"),
+        lam1_min: get("lam1_min"),
+        lam1_max: get("lam1_max"),
+        u_max: get("u_max"),
+        n_plus: get("n_plus"),
+        n_minus: get("n_minus"),
     };
     if series.is_empty() {
         return Err(AnalyzeError::Empty {
@@ -252,8 +303,8 @@ pub fn read_run(dir: &Path) -> Result<RunTables, AnalyzeError> {
         });
     }
 
-    // Events: the rows, and counts per kind and place.
-    let lf = scan(
+    // Events: the rows sorted by time, and counts per kind and place.
+    let ev = read_table(
         &ev_path,
         "events",
         &[
@@ -262,18 +313,9 @@ pub fn read_run(dir: &Path) -> Result<RunTables, AnalyzeError> {
             ("place", Kind::Text),
         ],
     )?;
-    let df = collect(
-        lf.clone()
-            .select([col("t").cast(DataType::Float64), col("kind"), col("place")])
-            .sort(["t"], SortMultipleOptions::default()),
-        &ev_path,
-    )?;
-    let (et, ek, ep) = (
-        f64_column(&df, "t", &ev_path)?,
-        str_column(&df, "kind", &ev_path)?,
-        str_column(&df, "place", &ev_path)?,
-    );
-    let events: Vec<Event> = (0..et.len())
+    let (et, ek, ep) = (ev.numbers("t"), ev.texts("kind"), ev.texts("place"));
+    let events: Vec<Event> = order_by(et)
+        .into_iter()
         .map(|i| Event {
             t: et[i],
             kind: ek[i].clone(),
@@ -295,41 +337,21 @@ pub fn read_run(dir: &Path) -> Result<RunTables, AnalyzeError> {
             ),
         });
     }
-    let df = collect(
-        lf.group_by([col("kind"), col("place")])
-            .agg([len().alias("n")])
-            .sort(["kind", "place"], SortMultipleOptions::default()),
-        &ev_path,
-    )?;
-    let (k, pl, nn) = (
-        str_column(&df, "kind", &ev_path)?,
-        str_column(&df, "place", &ev_path)?,
-        u64_column(&df, "n", &ev_path)?,
-    );
-    let event_counts = (0..k.len())
-        .map(|i| (k[i].clone(), pl[i].clone(), nn[i]))
+    let event_counts = counts(ek.iter().cloned().zip(ep.iter().cloned()))
+        .into_iter()
+        .map(|((k, p), n)| (k, p, n))
         .collect();
 
     // Tracks: counts per birth kind.
-    let lf = scan(
+    let tr = read_table(
         &tr_path,
         "tracks",
         &[("id", Kind::Number), ("birth_kind", Kind::Text)],
     )?;
-    let df = collect(
-        lf.group_by([col("birth_kind")])
-            .agg([len().alias("n")])
-            .sort(["birth_kind"], SortMultipleOptions::default()),
-        &tr_path,
-    )?;
-    let (bk, bn) = (
-        str_column(&df, "birth_kind", &tr_path)?,
-        u64_column(&df, "n", &tr_path)?,
-    );
-    let tracks_by_birth = bk.into_iter().zip(bn).collect();
+    let tracks_by_birth = counts(tr.texts("birth_kind").iter().cloned());
 
     // Defects: checked and counted.
-    let lf = scan(
+    let de = read_table(
         &de_path,
         "defects",
         &[
@@ -340,11 +362,7 @@ pub fn read_run(dir: &Path) -> Result<RunTables, AnalyzeError> {
             ("y", Kind::Number),
         ],
     )?;
-    let df = collect(lf.select([len().alias("n")]), &de_path)?;
-    let defect_rows = u64_column(&df, "n", &de_path)?
-        .first()
-        .copied()
-        .unwrap_or(0);
+    let defect_rows = de.rows as u64;
 
     let scenario = if obj_info.run_config.trim().is_empty() {
         None

@@ -8,11 +8,11 @@
 //! leaves half a table where a good one was.
 
 use crate::SCHEMA_VERSION;
-use arrow::array::{
+use arrow_array::{
     Array, ArrayRef, BooleanArray, Float64Array, Int64Array, RecordBatch, StringArray, UInt32Array,
     UInt64Array,
 };
-use arrow::datatypes::{DataType, Field, Schema};
+use arrow_schema::{DataType, Field, Schema};
 use std::collections::HashMap;
 use std::fs::File;
 use std::path::{Path, PathBuf};

@@ -3,7 +3,7 @@
 //! and (when a Slurm cluster answers) the Slurm executor for real.
 
 use super::{activenem, bin, stderr};
-use arrow::array::{Array, Float64Array, StringArray, UInt32Array};
+use arrow_array::{Array, Float64Array, StringArray, UInt32Array};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -239,7 +239,7 @@ fn sweep_rejects_bad_values_before_anything_runs_naming_the_key() {
         assert_eq!(o.status.code(), Some(1), "{extra:?}");
         let e = stderr(&o);
         assert!(
-            e.contains("discretisation.k = 9") && e.contains("2..=6"),
+            e.contains("discretisation.k = 9") && e.contains("2..=7"),
             "{e}"
         );
         assert!(e.contains("nothing was run"), "{e}");
