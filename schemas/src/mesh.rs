@@ -1,21 +1,9 @@
-//! The O-grid's topology: how nodes and elements are numbered.
-//!
-//! The fluid region between the object and the container is covered by
-//! `n_theta` x `n_r` curved quadrilaterals of order `k`: `n_theta` around the
-//! object, `n_r` along each ray from the object surface to the wall. Nodes sit
-//! at Gauss-Lobatto-Legendre points of each element, so there are
-//!
-//! * `n_ang = n_theta * k` angular node positions (periodic, counterclockwise),
-//! * `n_rad = n_r * k + 1` radial node positions (0 on the object surface,
-//!   `n_rad - 1` on the container wall),
-//!
-//! and the node at angular index `a`, radial index `r` has the global index
-//! `a * n_rad + r` (ray-major). Element `(e_theta, e_r)` has index
-//! `e_theta * n_r + e_r`; its local node `(i, j)` (i radial, outward; j
-//! angular, counterclockwise) has local index `j * (k + 1) + i`, so the map
-//! from the reference square is positively oriented.
+//! The recorded O-grid topology: the numbering of
+//! [`activenem_ground::ogrid`] (the module docs there), as written to and
+//! read from a recording.
 
 use crate::proto;
+use activenem_ground::ogrid::{OGrid, Resolution};
 
 /// Connectivity of an O-grid; see the module docs for the numbering.
 #[derive(Debug, Clone, PartialEq)]
@@ -45,27 +33,25 @@ pub enum TopologyError {
 impl MeshTopology {
     /// The O-grid of order `k` with `n_theta` x `n_r` elements.
     pub fn o_grid(k: u32, n_theta: u32, n_r: u32) -> Self {
-        let n_ang = n_theta * k;
-        let n_rad = n_r * k + 1;
-        let node = |a: u32, r: u32| (a % n_ang) * n_rad + r;
-        let mut elements = Vec::with_capacity((n_theta * n_r * (k + 1) * (k + 1)) as usize);
-        for et in 0..n_theta {
-            for er in 0..n_r {
-                for j in 0..=k {
-                    for i in 0..=k {
-                        elements.push(node(et * k + j, er * k + i));
-                    }
-                }
-            }
-        }
+        let g = Resolution::new(k as usize, n_theta as usize, n_r as usize).grid();
         Self {
             order: k,
             n_theta,
             n_r,
-            elements,
-            object_loop: (0..n_ang).map(|a| node(a, 0)).collect(),
-            wall_loop: (0..n_ang).map(|a| node(a, n_rad - 1)).collect(),
+            elements: g.connectivity(),
+            object_loop: g.object_loop(),
+            wall_loop: g.wall_loop(),
         }
+    }
+
+    /// The numbering this topology claims to follow.
+    pub fn grid(&self) -> OGrid {
+        Resolution::new(
+            self.order as usize,
+            self.n_theta as usize,
+            self.n_r as usize,
+        )
+        .grid()
     }
 
     /// Angular node positions `n_theta * k`.
@@ -102,11 +88,13 @@ impl MeshTopology {
     /// Checks sizes and indices, as a reader must before trusting a file.
     pub fn check(&self) -> Result<(), TopologyError> {
         let bad = |m: String| Err(TopologyError::Invalid(m));
-        if !(1..=16).contains(&self.order) || self.n_theta < 1 || self.n_r < 1 {
-            return bad(format!(
-                "order {} n_theta {} n_r {} out of range",
-                self.order, self.n_theta, self.n_r
-            ));
+        let res = Resolution::new(
+            self.order as usize,
+            self.n_theta as usize,
+            self.n_r as usize,
+        );
+        if let Err(e) = res.validate() {
+            return bad(e.to_string());
         }
         if self.elements.len() != self.n_elements() * self.nodes_per_element() {
             return bad(format!(

@@ -2,7 +2,7 @@
 //! its value and the allowed range.
 
 use activenem_schemas::scenario::{
-    ContainerKind, ContainerShape, Dof, InitialState, Scenario, ScenarioError, signed_gap,
+    Container, ContainerKind, Dof, InitialState, Scenario, ScenarioError,
 };
 use std::path::PathBuf;
 
@@ -32,7 +32,7 @@ fn empty_file_gives_defaults_that_validate() {
     assert_eq!(s.physics.alpha, 5.0);
     assert_eq!(s.physics.beta, 0.5);
     assert_eq!(s.geometry.container, ContainerKind::Circle);
-    assert_eq!(s.container(), ContainerShape::Circle { r: 2.0 });
+    assert_eq!(s.container(), Container::Circle { r: 2.0 });
     assert_eq!(s.object.dofs(), [Dof::Free; 3]);
 }
 
@@ -217,18 +217,18 @@ fn non_positive_diffusivities_steps_and_times_are_rejected() {
 }
 
 #[test]
-fn element_order_outside_2_to_6_is_rejected() {
+fn element_order_outside_2_to_7_is_rejected() {
     rejects(
         "[discretisation]\nk = 1\n",
         &[],
-        &["discretisation.k = 1", "2..=6"],
+        &["discretisation.k = 1", "2..=7"],
     );
     rejects(
-        "[discretisation]\nk = 7\n",
+        "[discretisation]\nk = 8\n",
         &[],
-        &["discretisation.k = 7", "2..=6"],
+        &["discretisation.k = 8", "2..=7"],
     );
-    for k in 2..=6 {
+    for k in 2..=7 {
         parse(&format!("[discretisation]\nk = {k}\n"), &[]).unwrap();
     }
     rejects(
@@ -286,7 +286,7 @@ fn object_must_start_strictly_inside_the_container() {
     // and the container keys must match the kind
     // a kind without its size keys gets the paper's container
     let e = parse("[geometry]\ncontainer = \"ellipse\"\n", &[]).unwrap();
-    assert_eq!(e.container(), ContainerShape::Ellipse { a: 2.2, b: 1.8 });
+    assert_eq!(e.container(), Container::Ellipse { a: 2.2, b: 1.8 });
     rejects(
         "[geometry]\ncontainer = \"ellipse\"\nradius = 2.0\n",
         &[],
@@ -301,6 +301,52 @@ fn object_must_start_strictly_inside_the_container() {
         "[geometry]\ncontainer = \"rounded_square\"\nhalf_side = 1.9\n",
         &["geometry.radius=2"],
         &["geometry.radius"],
+    );
+    // the corner radius is checked by the one container check: 0 < c <= h
+    for c in ["0", "2.5"] {
+        rejects(
+            square,
+            &[&format!("geometry.corner_radius={c}")],
+            &["geometry.corner_radius", c, "(0, 1.9]"],
+        );
+    }
+}
+
+#[test]
+fn solver_settings_are_validated_keys_with_the_measured_defaults() {
+    let s = parse("", &[]).unwrap();
+    let sv = &s.discretisation.solver;
+    assert!(sv.stokes_reuse && sv.d_reuse);
+    assert_eq!((sv.stokes_tol, sv.d_tol), (1e-8, 1e-10));
+    assert_eq!((sv.stokes_max_age, sv.d_max_age), (200, 200));
+    // recorded in the resolved scenario, and read back the same
+    let again = Scenario::from_toml_str(&s.to_toml(), &[]).unwrap();
+    assert_eq!(again.discretisation.solver, *sv);
+    let s = parse(
+        "[discretisation.solver]\nclosure = \"newton\"\nfactorization = \"simplicial\"\n",
+        &["discretisation.solver.d_reuse=false"],
+    )
+    .unwrap();
+    assert!(!s.discretisation.solver.d_reuse);
+    rejects(
+        "",
+        &["discretisation.solver.stokes_tol=0.1"],
+        &["discretisation.solver.stokes_tol", "0.1"],
+    );
+    rejects(
+        "",
+        &["discretisation.solver.d_max_iterations=0"],
+        &["discretisation.solver.d_max_iterations", "1..=1000"],
+    );
+    rejects(
+        "[discretisation.solver]\nreuse = true\n",
+        &[],
+        &["discretisation.solver.reuse", "stokes_reuse"],
+    );
+    rejects(
+        "",
+        &["discretisation.k=8"],
+        &["discretisation.k", "8", "2..=7"],
     );
 }
 
@@ -378,19 +424,19 @@ fn other_ranges_and_types() {
 
 #[test]
 fn container_signed_distance_matches_closed_forms() {
-    let c = ContainerShape::Circle { r: 2.0 };
+    let c = Container::Circle { r: 2.0 };
     assert!((c.signed_distance([0.3, 0.4]) - 1.5).abs() < 1e-15);
-    let e = ContainerShape::Ellipse { a: 2.2, b: 1.8 };
+    let e = Container::Ellipse { a: 2.2, b: 1.8 };
     assert!((e.signed_distance([0.0, 0.0]) - 1.8).abs() < 1e-12);
     // nearest point from (0.5, 0): minimise 1.6 c^2 - 2.2 c + 3.49 over c = cos t
     assert!((e.signed_distance([0.5, 0.0]) - 2.73375f64.sqrt()).abs() < 1e-12);
     assert!((e.signed_distance([0.0, 2.0]) + 0.2).abs() < 1e-12);
-    let s = ContainerShape::RoundedSquare { h: 1.9, c: 0.2 };
+    let s = Container::RoundedSquare { h: 1.9, c: 0.2 };
     assert!((s.signed_distance([0.5, 0.0]) - 1.4).abs() < 1e-15);
     // on a straight side, then towards the corner arc centred at (1.7, 1.7)
     assert!((s.signed_distance([1.6, 1.6]) - 0.3).abs() < 1e-12);
     let corner = 0.2 - (2.0f64 * 0.01).sqrt();
     assert!((s.signed_distance([1.8, 1.8]) - corner).abs() < 1e-12);
     assert!(s.signed_distance([1.89, 1.89]) < 0.0);
-    assert!((signed_gap(&c, [0.5, 0.0], 1.0) - 0.5).abs() < 1e-15);
+    assert!((c.gap([0.5, 0.0], 1.0) - 0.5).abs() < 1e-15);
 }

@@ -49,6 +49,28 @@ fn numbering_contract() {
     }
 }
 
+/// The solver's mesh and the recorded topology number nodes the same way
+/// (every recording depends on it): for each layout and several
+/// resolutions, the element connectivity and both loops agree.
+#[test]
+fn the_solver_mesh_and_the_recorded_topology_agree() {
+    use activenem_schemas::mesh::MeshTopology;
+    for c in [
+        Container::PAPER_CIRCLE,
+        Container::PAPER_ELLIPSE,
+        Container::PAPER_SQUARE,
+    ] {
+        for (k, nt, nr) in [(2, 4, 1), (3, 24, 4), (4, 20, 3), (6, 12, 2)] {
+            let m = Mesh::new(c, 1.0, k, nt, nr, 2.0).unwrap();
+            let t = MeshTopology::o_grid(k as u32, nt as u32, nr as u32);
+            assert_eq!(m.element_connectivity(), t.elements, "{c:?} {k} {nt}x{nr}");
+            assert_eq!(m.object_loop(), t.object_loop);
+            assert_eq!(m.wall_loop(), t.wall_loop);
+            assert_eq!(m.n_nodes(), t.n_nodes());
+        }
+    }
+}
+
 #[test]
 fn grading_ratio() {
     for (n, g) in [(1, 3.0), (4, 3.0), (5, 4.0), (8, 2.5)] {
@@ -180,8 +202,9 @@ fn aligned_rays_pass_through_the_junctions_and_move_with_the_object() {
         Mesh::new(c, 1.0, 3, 8, 3, 2.0).unwrap().layout,
         RayLayout::Uniform
     );
+    // an object smaller than the corner radius (0.2) keeps the uniform rays
     assert_eq!(
-        Mesh::new(c, 0.25, 3, 20, 3, 2.0).unwrap().layout,
+        Mesh::new(c, 0.15, 3, 20, 3, 2.0).unwrap().layout,
         RayLayout::Uniform
     );
     for x_o in [[0.4, 0.3], [-0.7, 0.5], [0.0, -0.85]] {

@@ -32,7 +32,7 @@ pub struct AlignedArgs {
     /// pi/2), both defect-free m_o = +1.
     #[arg(long, default_value = "radial", value_parser = ["radial", "circumferential"])]
     pub state: String,
-    /// Element order k of the Stokes solve (2..=6).
+    /// Element order k of the Stokes solve (2..=7).
     #[arg(long, default_value_t = 4)]
     pub k: usize,
     /// Elements around the object (>= 3).
@@ -95,15 +95,7 @@ fn build(a: &AlignedArgs) -> anyhow::Result<AlignedModel> {
     if !a.alpha.is_finite() {
         bail!("--alpha {}: must be a finite number", a.alpha);
     }
-    if !(2..=6).contains(&a.k) {
-        bail!("--k {}: allowed 2..=6", a.k);
-    }
-    if a.n_theta < 3 {
-        bail!("--n-theta {}: must be >= 3", a.n_theta);
-    }
-    if a.n_r < 1 {
-        bail!("--n-r {}: must be >= 1", a.n_r);
-    }
+    super::stages::check_resolution(a.k, a.n_theta, a.n_r)?;
     if !(a.grading.is_finite() && a.grading >= 1.0) {
         bail!("--grading {}: must be >= 1", a.grading);
     }

@@ -2,6 +2,7 @@
 //! benches of the track and Stokes stages.
 
 use activenem_analyze::{AnalyzeParams, WorkPrecisionPoint, analyze_runs, work_precision_chart};
+use activenem_ground::ogrid::Resolution;
 use activenem_sim::geometry::Container;
 use activenem_sim::stokes::{bench_stokes_default, resistance_matrix};
 use activenem_track::{TrackParams, track_recording};
@@ -51,40 +52,10 @@ pub fn analyze(runs: &[PathBuf], out: Option<&Path>) -> anyhow::Result<ExitCode>
     Ok(ExitCode::SUCCESS)
 }
 
-/// Parses `circle:R`, `ellipse:AxB`, `rounded_square:HrC`.
+/// Parses `circle:R`, `ellipse:AxB`, `rounded_square:HrC` (the text form
+/// of [`Container::describe`]), naming the flag in the error.
 pub fn parse_container(spec: &str) -> anyhow::Result<Container> {
-    let bad = || {
-        anyhow::anyhow!(
-            "--container {spec}: expected circle:R, ellipse:AxB or rounded_square:HrC (e.g. circle:2, ellipse:2.2x1.8, rounded_square:1.9r0.2)"
-        )
-    };
-    let (kind, size) = spec.split_once(':').ok_or_else(bad)?;
-    let num = |s: &str| -> anyhow::Result<f64> {
-        let v: f64 = s.trim().parse().map_err(|_| bad())?;
-        if v.is_finite() && v > 0.0 {
-            Ok(v)
-        } else {
-            Err(bad())
-        }
-    };
-    Ok(match kind {
-        "circle" => Container::Circle { r: num(size)? },
-        "ellipse" => {
-            let (a, b) = size.split_once('x').ok_or_else(bad)?;
-            Container::Ellipse {
-                a: num(a)?,
-                b: num(b)?,
-            }
-        }
-        "rounded_square" => {
-            let (h, c) = size.split_once('r').ok_or_else(bad)?;
-            Container::RoundedSquare {
-                h: num(h)?,
-                c: num(c)?,
-            }
-        }
-        _ => return Err(bad()),
-    })
+    Container::parse(spec).map_err(|e| anyhow::anyhow!("--container: {e}"))
 }
 
 /// Arguments of `activenem resistance`.
@@ -100,7 +71,7 @@ pub struct ResistanceArgs {
     /// Object radius a.
     #[arg(long, default_value_t = 1.0)]
     pub radius: f64,
-    /// Element order k (2..=6).
+    /// Element order k (2..=7).
     #[arg(long, default_value_t = 4)]
     pub k: usize,
     /// Elements around the object.
@@ -120,9 +91,7 @@ pub struct ResistanceArgs {
 /// The 3x3 resistance matrix (force and torque per unit U_x, U_y, Omega).
 pub fn resistance(a: ResistanceArgs) -> anyhow::Result<ExitCode> {
     let container = parse_container(&a.container)?;
-    if !(2..=6).contains(&a.k) {
-        bail!("--k {}: allowed 2..=6", a.k);
-    }
+    check_resolution(a.k, a.n_theta, a.n_r)?;
     if !(a.ro.is_finite() && a.ro >= 0.0) {
         bail!("--ro {}: must be a finite offset >= 0", a.ro);
     }
@@ -218,4 +187,22 @@ pub fn closure_chart(
         "closures: max error against warm time per evaluation",
         stem,
     )?)
+}
+
+/// Checks `--k`, `--n-theta`, `--n-r` against the ranges every stage
+/// accepts ([`Resolution`]), naming the flag.
+pub fn check_resolution(k: usize, n_theta: usize, n_r: usize) -> anyhow::Result<()> {
+    Resolution::new(k, n_theta, n_r).validate().map_err(|e| {
+        let flag = match e.name {
+            "n_theta" => "--n-theta",
+            "n_r" => "--n-r",
+            _ => "--k",
+        };
+        anyhow::anyhow!(
+            "{flag} {}: allowed {}..={}",
+            e.value,
+            e.allowed.start(),
+            e.allowed.end()
+        )
+    })
 }

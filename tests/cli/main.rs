@@ -111,7 +111,7 @@ fn run_and_check_reject_bad_values_naming_the_key() {
         "{}",
         stderr(&o)
     );
-    assert!(stderr(&o).contains("2..=6"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("2..=7"), "{}", stderr(&o));
     assert!(
         !dir.path().join("out").exists(),
         "nothing is written for a bad scenario"

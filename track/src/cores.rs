@@ -18,7 +18,7 @@
 //! director is radial (along the comet's tail, away from its rounded head).
 //! For `theta = arg(z - z0)/2 + c` the orientation is `2c`.
 
-use crate::gll::Lagrange;
+use activenem_ground::element::Lagrange1d as Lagrange;
 
 /// A core estimate in one element.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -83,7 +83,7 @@ impl CoreFinder {
 
     /// The GLL points of the reference element.
     pub fn points(&self) -> &[f64] {
-        self.basis.points()
+        &self.basis.nodes
     }
 
     /// Loads one element's nodes (`nodes` in local order) from global arrays.
@@ -127,7 +127,7 @@ impl CoreFinder {
 
     /// The core in sub-cell `(i, j)` of the loaded element.
     pub fn find(&mut self, i: usize, j: usize) -> Core {
-        let pts = self.basis.points();
+        let pts = &self.basis.nodes;
         let (a0, a1, b0, b1) = (pts[i], pts[i + 1], pts[j], pts[j + 1]);
         let (wa, wb) = (a1 - a0, b1 - b0);
         let (cx, ce) = (0.5 * (a0 + a1), 0.5 * (b0 + b1));

@@ -22,7 +22,6 @@ pub mod director;
 pub mod error;
 pub mod events;
 pub mod geometry;
-pub mod gll;
 pub mod link;
 pub mod params;
 pub mod pipeline;

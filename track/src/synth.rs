@@ -13,7 +13,7 @@
 //! `lam1 = 1/2 - (1/2 - lam1_far) prod_i tanh(|z - z_i| / core)`, so
 //! `D - I/2` vanishes linearly at each core (the generic, smooth case).
 
-use crate::gll::gll_points;
+use activenem_ground::element::gauss_lobatto;
 use activenem_schemas::mesh::MeshTopology;
 use activenem_schemas::proto;
 use std::f64::consts::PI;
@@ -28,7 +28,7 @@ pub fn circle_nodes(
     container_radius: f64,
 ) -> (Vec<f64>, Vec<f64>) {
     let k = topology.order as usize;
-    let g = gll_points(k);
+    let g = gauss_lobatto(k).0;
     let (n_ang, n_rad) = (topology.n_ang(), topology.n_rad());
     let (nt, nr) = (topology.n_theta as f64, topology.n_r as f64);
     let mut x = vec![0.0; topology.n_nodes()];

@@ -5,7 +5,7 @@ use super::{Figure, padded_range, palette, s, save, time_colour};
 use crate::classify::RunAnalysis;
 use crate::error::AnalyzeError;
 use crate::series::{Event, RunSeries};
-use activenem_schemas::scenario::ContainerShape;
+use activenem_schemas::scenario::Container;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
@@ -17,25 +17,15 @@ fn stride(n: usize) -> usize {
     n.div_ceil(MAX_POINTS).max(1)
 }
 
-/// The container outline: along rays from the centre, the radius where the
-/// signed distance vanishes (bisection), so any star-shaped container works.
-pub fn container_outline(shape: &ContainerShape, n: usize) -> Vec<(f64, f64)> {
-    let rmax = shape.max_extent() * 1.01 + 1e-9;
+/// The container outline: `n + 1` wall points along rays from the centre
+/// (closed: the last repeats the first).
+pub fn container_outline(shape: &Container, n: usize) -> Vec<(f64, f64)> {
     (0..=n)
         .map(|k| {
             let th = std::f64::consts::TAU * k as f64 / n as f64;
-            let (c, sn) = (th.cos(), th.sin());
-            let (mut lo, mut hi) = (0.0, rmax);
-            for _ in 0..60 {
-                let mid = 0.5 * (lo + hi);
-                if shape.signed_distance([mid * c, mid * sn]) > 0.0 {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-            }
-            let r = 0.5 * (lo + hi);
-            (r * c, r * sn)
+            let e = [th.cos(), th.sin()];
+            let r = shape.ray_distance([0.0, 0.0], e);
+            (r * e[0], r * e[1])
         })
         .collect()
 }
@@ -351,7 +341,7 @@ pub fn run_figures(
     name: &str,
     series: &RunSeries,
     events: &[Event],
-    container: Option<&ContainerShape>,
+    container: Option<&Container>,
     object_radius: Option<f64>,
     analysis: &RunAnalysis,
     stem: &Path,

@@ -25,7 +25,8 @@ mod validate;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-pub use validate::{ContainerShape, signed_gap};
+pub use activenem_ground::geometry::Container;
+pub use validate::container_of;
 
 /// Everything that can go wrong reading a scenario. Every message names the
 /// key, the value and what is allowed.
@@ -405,6 +406,8 @@ pub struct Discretisation {
     pub grading: f64,
     /// Time step.
     pub dt: f64,
+    /// `[discretisation.solver]`: how the discrete equations are solved.
+    pub solver: SolverSettings,
 }
 
 impl Default for Discretisation {
@@ -415,6 +418,80 @@ impl Default for Discretisation {
             n_r: 4,
             grading: 2.0,
             dt: 0.02,
+            solver: SolverSettings::default(),
+        }
+    }
+}
+
+/// How the closure's per-point equation is solved.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ClosureMethod {
+    /// Halley's method (third order): 2 evaluations per point warm-started.
+    Halley,
+    /// Newton's method (second order): 3 evaluations per point warm-started.
+    Newton,
+}
+
+/// Which sparse Cholesky / LDL^T factorization the direct solves use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Factorization {
+    /// Supernodal for the Stokes system, simplicial for the D system (the
+    /// faster of each, `activenem bench step`).
+    Default,
+    /// Supernodal for both.
+    Supernodal,
+    /// Simplicial for both.
+    Simplicial,
+    /// faer's own choice (a flop-ratio heuristic) for both.
+    Auto,
+}
+
+/// `[discretisation.solver]`: the linear and nonlinear solvers. These change
+/// results at their tolerances, so they are scenario parameters, validated
+/// and recorded in the run config like every other key. The defaults are
+/// the measured choices of `docs/numerics.md`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SolverSettings {
+    /// The closure's per-point solver.
+    pub closure: ClosureMethod,
+    /// Whether a Stokes factorization preconditions GMRES on later steps
+    /// (false: a factorization every step).
+    pub stokes_reuse: bool,
+    /// Relative residual GMRES reaches on the Stokes system.
+    pub stokes_tol: f64,
+    /// Most Stokes solves one factorization preconditions.
+    pub stokes_max_age: u32,
+    /// Most GMRES iterations before the Stokes system is factored afresh.
+    pub stokes_max_iterations: u32,
+    /// Whether a D factorization preconditions PCG on later steps (false: a
+    /// factorization every step).
+    pub d_reuse: bool,
+    /// Relative residual PCG reaches on the D system, per component.
+    pub d_tol: f64,
+    /// Most D solves one factorization preconditions.
+    pub d_max_age: u32,
+    /// Most PCG iterations before the D system is factored afresh.
+    pub d_max_iterations: u32,
+    /// The sparse direct factorizations.
+    pub factorization: Factorization,
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        Self {
+            closure: ClosureMethod::Halley,
+            stokes_reuse: true,
+            stokes_tol: 1e-8,
+            stokes_max_age: 200,
+            stokes_max_iterations: 10,
+            d_reuse: true,
+            d_tol: 1e-10,
+            d_max_age: 200,
+            d_max_iterations: 10,
+            factorization: Factorization::Default,
         }
     }
 }
@@ -601,8 +678,7 @@ impl Scenario {
     }
 
     /// The container's shape and size.
-    pub fn container(&self) -> ContainerShape {
-        ContainerShape::from_geometry(&self.geometry)
-            .expect("a validated scenario has a complete container")
+    pub fn container(&self) -> Container {
+        container_of(&self.geometry).expect("a validated scenario has a complete container")
     }
 }

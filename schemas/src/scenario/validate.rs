@@ -2,6 +2,8 @@
 //! (to tell whether the object starts strictly inside the container).
 
 use super::{ContainerKind, Dof, Field, Geometry, Ramp, Scenario, ScenarioError};
+use activenem_ground::geometry::{Container, GeometryError};
+use activenem_ground::ogrid::Resolution;
 
 /// Allowed ranges, as (lower, upper, lower inclusive, upper inclusive).
 struct Range {
@@ -99,155 +101,66 @@ fn not_for(key: &str, container: &str) -> ScenarioError {
     }
 }
 
-/// The container as a closed curve centred at the origin.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ContainerShape {
-    /// Circle of radius `r`.
-    Circle {
-        /// Radius.
-        r: f64,
-    },
-    /// Ellipse with semi-axes `a` (along x) and `b` (along y).
-    Ellipse {
-        /// Semi-axis along x.
-        a: f64,
-        /// Semi-axis along y.
-        b: f64,
-    },
-    /// Square of half-side `h` with corners rounded to radius `c`.
-    RoundedSquare {
-        /// Half-side.
-        h: f64,
-        /// Corner radius.
-        c: f64,
-    },
-}
-
-impl ContainerShape {
-    /// The shape a geometry section describes, checking that exactly the
-    /// keys of its kind are given and in range.
-    pub fn from_geometry(g: &Geometry) -> Result<Self, ScenarioError> {
-        let name = match g.container {
-            ContainerKind::Circle => "circle",
-            ContainerKind::Ellipse => "ellipse",
-            ContainerKind::RoundedSquare => "rounded_square",
+/// The container a geometry section describes, checking that exactly the
+/// keys of its kind are given and in range (the sizes by
+/// [`Container::check`], the one definition of a valid container).
+pub fn container_of(g: &Geometry) -> Result<Container, ScenarioError> {
+    let name = match g.container {
+        ContainerKind::Circle => "circle",
+        ContainerKind::Ellipse => "ellipse",
+        ContainerKind::RoundedSquare => "rounded_square",
+    };
+    let given = [
+        ("geometry.radius", g.radius.is_some()),
+        ("geometry.semi_axes", g.semi_axes.is_some()),
+        ("geometry.half_side", g.half_side.is_some()),
+        ("geometry.corner_radius", g.corner_radius.is_some()),
+    ];
+    let needs: &[&str] = match g.container {
+        ContainerKind::Circle => &["geometry.radius"],
+        ContainerKind::Ellipse => &["geometry.semi_axes"],
+        ContainerKind::RoundedSquare => &["geometry.half_side", "geometry.corner_radius"],
+    };
+    for (key, is_given) in given {
+        match (needs.contains(&key), is_given) {
+            (true, false) => return Err(missing(key, name)),
+            (false, true) => return Err(not_for(key, name)),
+            _ => {}
+        }
+    }
+    let container = match g.container {
+        ContainerKind::Circle => {
+            let r = g.radius.unwrap_or_default();
+            check("geometry.radius", r, &LENGTH)?;
+            Container::Circle { r }
+        }
+        ContainerKind::Ellipse => {
+            let [a, b] = g.semi_axes.unwrap_or_default();
+            check("geometry.semi_axes[0]", a, &LENGTH)?;
+            check("geometry.semi_axes[1]", b, &LENGTH)?;
+            Container::Ellipse { a, b }
+        }
+        ContainerKind::RoundedSquare => {
+            let h = g.half_side.unwrap_or_default();
+            let c = g.corner_radius.unwrap_or_default();
+            check("geometry.half_side", h, &LENGTH)?;
+            Container::RoundedSquare { h, c }
+        }
+    };
+    container.check().map_err(|e| {
+        let key = match g.container {
+            ContainerKind::Circle => "geometry.radius",
+            ContainerKind::Ellipse => "geometry.semi_axes",
+            ContainerKind::RoundedSquare => "geometry.corner_radius",
         };
-        let given = [
-            ("geometry.radius", g.radius.is_some()),
-            ("geometry.semi_axes", g.semi_axes.is_some()),
-            ("geometry.half_side", g.half_side.is_some()),
-            ("geometry.corner_radius", g.corner_radius.is_some()),
-        ];
-        let needs: &[&str] = match g.container {
-            ContainerKind::Circle => &["geometry.radius"],
-            ContainerKind::Ellipse => &["geometry.semi_axes"],
-            ContainerKind::RoundedSquare => &["geometry.half_side", "geometry.corner_radius"],
-        };
-        for (key, is_given) in given {
-            match (needs.contains(&key), is_given) {
-                (true, false) => return Err(missing(key, name)),
-                (false, true) => return Err(not_for(key, name)),
-                _ => {}
+        match e {
+            GeometryError::OutOfRange { value, allowed, .. } => {
+                out_of_range(key, value, "outside the allowed range", &allowed)
             }
+            other => out_of_range(key, "?", &other.to_string(), "a valid container"),
         }
-        let shape = match g.container {
-            ContainerKind::Circle => {
-                let r = g.radius.unwrap_or_default();
-                check("geometry.radius", r, &LENGTH)?;
-                ContainerShape::Circle { r }
-            }
-            ContainerKind::Ellipse => {
-                let [a, b] = g.semi_axes.unwrap_or_default();
-                check("geometry.semi_axes[0]", a, &LENGTH)?;
-                check("geometry.semi_axes[1]", b, &LENGTH)?;
-                ContainerShape::Ellipse { a, b }
-            }
-            ContainerKind::RoundedSquare => {
-                let h = g.half_side.unwrap_or_default();
-                let c = g.corner_radius.unwrap_or_default();
-                check("geometry.half_side", h, &LENGTH)?;
-                check("geometry.corner_radius", c, &Range::closed(0.0, h))?;
-                ContainerShape::RoundedSquare { h, c }
-            }
-        };
-        Ok(shape)
-    }
-
-    /// Signed distance from `p` to the curve: positive inside, negative
-    /// outside.
-    pub fn signed_distance(&self, p: [f64; 2]) -> f64 {
-        match *self {
-            ContainerShape::Circle { r } => r - p[0].hypot(p[1]),
-            ContainerShape::RoundedSquare { h, c } => {
-                // Exact signed distance of a rounded box.
-                let qx = p[0].abs() - (h - c);
-                let qy = p[1].abs() - (h - c);
-                let outside = qx.max(0.0).hypot(qy.max(0.0));
-                let inside = qx.max(qy).min(0.0);
-                -(outside + inside - c)
-            }
-            ContainerShape::Ellipse { a, b } => ellipse_signed_distance(a, b, p),
-        }
-    }
-
-    /// The largest distance from the origin to the curve.
-    pub fn max_extent(&self) -> f64 {
-        match *self {
-            ContainerShape::Circle { r } => r,
-            ContainerShape::Ellipse { a, b } => a.max(b),
-            ContainerShape::RoundedSquare { h, c } => (h - c) * std::f64::consts::SQRT_2 + c,
-        }
-    }
-
-    /// Short description such as `circle:2`, `ellipse:2.2x1.8`,
-    /// `rounded_square:1.9r0.2`.
-    pub fn describe(&self) -> String {
-        match *self {
-            ContainerShape::Circle { r } => format!("circle:{r}"),
-            ContainerShape::Ellipse { a, b } => format!("ellipse:{a}x{b}"),
-            ContainerShape::RoundedSquare { h, c } => format!("rounded_square:{h}r{c}"),
-        }
-    }
-}
-
-/// Distance from `p` to the ellipse `x^2/a^2 + y^2/b^2 = 1`, signed positive
-/// inside: the nearest point is found by a fine angular scan refined by
-/// Newton on the parametric angle.
-fn ellipse_signed_distance(a: f64, b: f64, p: [f64; 2]) -> f64 {
-    let d2 = |t: f64| (a * t.cos() - p[0]).powi(2) + (b * t.sin() - p[1]).powi(2);
-    let n = 720;
-    let mut best = (0.0, f64::INFINITY);
-    for i in 0..n {
-        let t = std::f64::consts::TAU * i as f64 / n as f64;
-        let v = d2(t);
-        if v < best.1 {
-            best = (t, v);
-        }
-    }
-    let mut t = best.0;
-    for _ in 0..20 {
-        // f(t) = d/dt (d2/2), f'(t) = d2/dt2 (d2/2)
-        let (s, c) = t.sin_cos();
-        let f = (a * c - p[0]) * (-a * s) + (b * s - p[1]) * (b * c);
-        let fp = a * a * s * s - (a * c - p[0]) * a * c + b * b * c * c - (b * s - p[1]) * b * s;
-        if fp <= 0.0 {
-            break;
-        }
-        let step = f / fp;
-        t -= step;
-        if step.abs() < 1e-15 {
-            break;
-        }
-    }
-    let dist = d2(t).min(best.1).sqrt();
-    let inside = (p[0] / a).powi(2) + (p[1] / b).powi(2) < 1.0;
-    if inside { dist } else { -dist }
-}
-
-/// The gap between the object (a disc of radius `a` at `centre`) and the
-/// container wall: negative when the object crosses the wall.
-pub fn signed_gap(shape: &ContainerShape, centre: [f64; 2], a: f64) -> f64 {
-    shape.signed_distance(centre) - a
+    })?;
+    Ok(container)
 }
 
 fn check_ramp(key: &str, from: f64, ramp: &Ramp, range: &Range) -> Result<(), ScenarioError> {
@@ -280,9 +193,9 @@ impl Scenario {
     /// returned, naming its key.
     pub fn validate(&self) -> Result<(), ScenarioError> {
         let g = &self.geometry;
-        let shape = ContainerShape::from_geometry(g)?;
+        let shape = container_of(g)?;
         check("geometry.object_radius", g.object_radius, &LENGTH)?;
-        let gap = signed_gap(&shape, g.object_centre, g.object_radius);
+        let gap = shape.gap(g.object_centre, g.object_radius);
         if gap <= 0.0 {
             return Err(out_of_range(
                 "geometry.object_centre",
@@ -349,15 +262,50 @@ impl Scenario {
                 ))
             }
         };
-        int_check("discretisation.k", d.k, 2, 6)?;
-        int_check("discretisation.n_theta", d.n_theta, 4, 1024)?;
-        int_check("discretisation.n_r", d.n_r, 1, 256)?;
+        Resolution::new(d.k as usize, d.n_theta as usize, d.n_r as usize)
+            .validate()
+            .map_err(|e| {
+                out_of_range(
+                    &format!("discretisation.{}", e.name),
+                    e.value,
+                    "outside the allowed range",
+                    &format!("{}..={}", e.allowed.start(), e.allowed.end()),
+                )
+            })?;
         check(
             "discretisation.grading",
             d.grading,
             &Range::closed(1.0, 100.0),
         )?;
         check("discretisation.dt", d.dt, &Range::positive(10.0))?;
+        let sv = &d.solver;
+        let tol = Range::closed(1e-14, 1e-3);
+        check("discretisation.solver.stokes_tol", sv.stokes_tol, &tol)?;
+        check("discretisation.solver.d_tol", sv.d_tol, &tol)?;
+        int_check(
+            "discretisation.solver.stokes_max_age",
+            sv.stokes_max_age,
+            1,
+            1_000_000,
+        )?;
+        int_check(
+            "discretisation.solver.d_max_age",
+            sv.d_max_age,
+            1,
+            1_000_000,
+        )?;
+        int_check(
+            "discretisation.solver.stokes_max_iterations",
+            sv.stokes_max_iterations,
+            1,
+            1000,
+        )?;
+        int_check(
+            "discretisation.solver.d_max_iterations",
+            sv.d_max_iterations,
+            1,
+            1000,
+        )?;
 
         let r = &self.run;
         check("run.t_end", r.t_end, &Range::positive(1e9))?;

@@ -242,7 +242,7 @@ impl MobiusMap {
 /// Resolution of the Stokes solve.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Resolution {
-    /// Element order `k` (2..=6).
+    /// Element order `k` (the range of [`activenem_ground::ogrid::Resolution`]).
     pub k: usize,
     /// Elements around the object.
     pub n_theta: usize,
@@ -423,12 +423,7 @@ impl AlignedModel {
                 "direction {d:?} must be a unit vector"
             )));
         }
-        if !(2..=6).contains(&res.k) {
-            return Err(AlignedError::Invalid(format!(
-                "order k = {} (allowed 2..=6)",
-                res.k
-            )));
-        }
+        // Mesh::new checks k, n_theta and n_r (activenem_ground::ogrid).
         let mesh = Mesh::new(
             Container::Circle { r },
             a,

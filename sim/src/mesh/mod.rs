@@ -12,15 +12,14 @@
 //! junction has a map that is only once differentiable and the drag then
 //! did not converge under refinement.
 //!
-//! Numbering (the data contract): element order `k`,
-//! `n_ang = N_theta k` angular node positions (periodic), `n_rad = N_r k + 1`
-//! radial ones; velocity node `a * n_rad + r` (`a` counterclockwise from lab
-//! angle 0 in both layouts, `r = 0` on the object, `r = n_rad - 1` on the wall); element
-//! `e_theta * N_r + e_r`; local node `(i, j)` -> `j (k + 1) + i` with `i`
-//! radial (outward) and `j` angular (counterclockwise), at GLL points.
+//! Numbering (the data contract): [`activenem_ground::ogrid`], through
+//! [`Mesh::grid`]; `a` counts counterclockwise from lab angle 0 in both
+//! layouts, local nodes sit at the GLL points of
+//! [`activenem_ground::element`].
 
 use crate::fem::{GEOM_STRIDE, gauss_lobatto, geometry_record};
 use crate::geometry::{Container, Vec2};
+use activenem_ground::ogrid::{OGrid, Resolution};
 use rayon::prelude::*;
 use std::f64::consts::PI;
 
@@ -101,14 +100,12 @@ impl Mesh {
         n_r: usize,
         grading: f64,
     ) -> Result<Self, MeshError> {
-        if !(1..=12).contains(&k) {
-            return Err(MeshError::Invalid(format!("order k = {k}")));
-        }
-        if n_theta < 3 || n_r < 1 {
-            return Err(MeshError::Invalid(format!(
-                "n_theta = {n_theta}, n_r = {n_r}"
-            )));
-        }
+        Resolution::new(k, n_theta, n_r)
+            .validate()
+            .map_err(|e| MeshError::Invalid(e.to_string()))?;
+        container
+            .check()
+            .map_err(|e| MeshError::Invalid(e.to_string()))?;
         if !(grading >= 1.0 && grading.is_finite() && radius > 0.0) {
             return Err(MeshError::Invalid(format!(
                 "grading = {grading}, radius = {radius}"
@@ -203,27 +200,32 @@ impl Mesh {
 
     /// Angular node positions, `N_theta k`.
     pub fn n_ang(&self) -> usize {
-        self.n_theta * self.k
+        self.grid().n_ang()
     }
 
     /// Radial node positions, `N_r k + 1`.
     pub fn n_rad(&self) -> usize {
-        self.n_r * self.k + 1
+        self.grid().n_rad()
     }
 
     /// Number of velocity nodes.
     pub fn n_nodes(&self) -> usize {
-        self.n_ang() * self.n_rad()
+        self.grid().n_nodes()
     }
 
     /// Number of elements.
     pub fn n_elements(&self) -> usize {
-        self.n_theta * self.n_r
+        self.grid().n_elements()
     }
 
     /// Nodes per element, `(k + 1)^2`.
     pub fn nodes_per_element(&self) -> usize {
-        (self.k + 1) * (self.k + 1)
+        self.grid().nodes_per_element()
+    }
+
+    /// The O-grid numbering of this mesh.
+    pub fn grid(&self) -> OGrid {
+        Resolution::new(self.k, self.n_theta, self.n_r).grid()
     }
 
     /// Lab angle of element-local reference coordinate `eta` in angular
@@ -270,39 +272,23 @@ impl Mesh {
 
     /// Global velocity node of local node `(i, j)` of element `e`.
     pub fn global_node(&self, e: usize, i: usize, j: usize) -> usize {
-        let (et, er) = (e / self.n_r, e % self.n_r);
-        let a = (et * self.k + j) % self.n_ang();
-        let r = er * self.k + i;
-        a * self.n_rad() + r
+        self.grid().global_node(e, i, j)
     }
 
     /// Element connectivity, `(k + 1)^2` global nodes per element in local
     /// order `j (k + 1) + i`.
     pub fn element_connectivity(&self) -> Vec<u32> {
-        let k1 = self.k + 1;
-        let mut out = Vec::with_capacity(self.n_elements() * k1 * k1);
-        for e in 0..self.n_elements() {
-            for j in 0..k1 {
-                for i in 0..k1 {
-                    out.push(self.global_node(e, i, j) as u32);
-                }
-            }
-        }
-        out
+        self.grid().connectivity()
     }
 
     /// Object-surface nodes, counterclockwise.
     pub fn object_loop(&self) -> Vec<u32> {
-        (0..self.n_ang())
-            .map(|a| (a * self.n_rad()) as u32)
-            .collect()
+        self.grid().object_loop()
     }
 
     /// Wall nodes, counterclockwise.
     pub fn wall_loop(&self) -> Vec<u32> {
-        (0..self.n_ang())
-            .map(|a| (a * self.n_rad() + self.n_rad() - 1) as u32)
-            .collect()
+        self.grid().wall_loop()
     }
 
     /// Check that the object fits at `x_o`.

@@ -13,15 +13,14 @@ mod writers;
 
 pub use writers::{McapWriter, MemoryWriter, Writer};
 
-use crate::geometry::Container;
 use crate::mesh::Mesh;
 use crate::nematic::{
-    DPreconditioner, FlowOutput, InitialField, PreconditionerSource, State, StepError, StepParams,
-    Stepper, StokesMemory, initial_d,
+    DPreconditioner, FlowOutput, InitialField, PreconditionerSource, SolverParams, State,
+    StepError, StepParams, Stepper, StokesMemory, initial_d,
 };
 use crate::stokes::RigidDof;
 use activenem_schemas::proto;
-use activenem_schemas::scenario::{ContainerShape, Dof, Field, InitialState, Scenario};
+use activenem_schemas::scenario::{Dof, Field, InitialState, Scenario};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -105,20 +104,11 @@ impl std::fmt::Debug for Simulation {
     }
 }
 
-/// The solver's container for a scenario's shape.
-pub fn container_of(shape: ContainerShape) -> Container {
-    match shape {
-        ContainerShape::Circle { r } => Container::Circle { r },
-        ContainerShape::Ellipse { a, b } => Container::Ellipse { a, b },
-        ContainerShape::RoundedSquare { h, c } => Container::RoundedSquare { h, c },
-    }
-}
-
 /// The mesh a scenario asks for.
 pub fn mesh_of(s: &Scenario) -> Result<Mesh, SimError> {
     let d = &s.discretisation;
     Mesh::new(
-        container_of(s.container()),
+        s.container(),
         s.geometry.object_radius,
         d.k as usize,
         d.n_theta as usize,
@@ -179,7 +169,8 @@ impl Simulation {
             Dof::Prescribed(v) => RigidDof::Prescribed(v),
         });
         let dt = scenario.discretisation.dt;
-        let stepper = Stepper::new(mesh, x_o, d, dt, rigid, scenario.run.stop.min_gap)
+        let solver = SolverParams::from(&scenario.discretisation.solver);
+        let stepper = Stepper::new(mesh, x_o, d, dt, rigid, scenario.run.stop.min_gap, &solver)
             .map_err(|e| SimError::Setup(e.to_string()))?;
         let r = &scenario.run;
         Ok(Self {
