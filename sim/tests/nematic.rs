@@ -3,7 +3,7 @@
 use activenem_sim::closure::homogeneous::equilibrium;
 use activenem_sim::geometry::Container;
 use activenem_sim::mesh::Mesh;
-use activenem_sim::nematic::{InitialField, StepParams, Stepper, initial_d};
+use activenem_sim::nematic::{InitialField, SolverParams, StepParams, Stepper, initial_d};
 use activenem_sim::stokes::{RigidDof, WallVelocity};
 
 fn stepper(
@@ -19,7 +19,7 @@ fn stepper(
     let mut d = vec![0.0; 2 * n];
     let (d11, d12) = d.split_at_mut(n);
     initial_d(field, lam1, 0.0, 0, &x, &y, x_o, 1.0, d11, d12);
-    Stepper::new(mesh, x_o, d, dt, rigid, 1e-3).unwrap()
+    Stepper::new(mesh, x_o, d, dt, rigid, 1e-3, &SolverParams::default()).unwrap()
 }
 
 fn params(alpha: f64, zeta: f64) -> StepParams {

@@ -264,19 +264,24 @@ fn step_bench_splits_the_step_and_stability_trials_tell_stable_from_unstable() {
 /// steps of the default scene (k = 3, 24 x 4, dt = 0.1, the fast transient
 /// from lam1 = 0.499) the object centre stays within 1e-9 and D within
 /// 1e-8 of factorizations at every step (measured 1.4e-10 and 7.7e-10; with
-/// the tighter 1e-10 and 1e-12 of session 4, 2e-12 and 5e-12; over the
-/// whole t = 1000 of the main job the looser tolerances moved r_o by
-/// 2.1e-8, and the time-discretisation error is 2e-5 at this dt).
+/// tolerances 1e-10 and 1e-12, 2e-12 and 5e-12; over t = 1000 of the main
+/// job the default tolerances move r_o by 2.1e-8 from those, and the
+/// time-discretisation error is 2e-5 at this dt).
 #[test]
 fn reused_factorizations_follow_fresh_ones_at_every_step() {
     use activenem_sim::simulation::params_at;
-    let sc = Scenario::from_file(&scenarios().join("default.toml"), &[]).unwrap();
     let run = |reuse: bool| {
-        let mut sim = Simulation::new(sc.clone()).unwrap();
-        if !reuse {
-            sim.stepper.stokes.set_reuse(None);
-            sim.stepper.set_d_reuse(false);
-        }
+        // The scenario's solver keys, as a user sets them.
+        let sets: Vec<String> = if reuse {
+            Vec::new()
+        } else {
+            vec![
+                "discretisation.solver.stokes_reuse=false".into(),
+                "discretisation.solver.d_reuse=false".into(),
+            ]
+        };
+        let sc = Scenario::from_file(&scenarios().join("default.toml"), &sets).unwrap();
+        let mut sim = Simulation::new(sc).unwrap();
         let dt = sim.stepper.dt();
         let mut gmres = 0;
         for _ in 0..300 {

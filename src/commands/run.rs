@@ -87,5 +87,27 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
     for r in &analysis.rows {
         println!("             outcome: {} ({})", r.label, r.evidence);
     }
+    for run in &analysis.runs {
+        let (Some(scenario), Some(a)) = (&run.tables.scenario, run.analyses.last()) else {
+            continue;
+        };
+        let rows = activenem_analyze::paper::fixed_point_headlines(scenario, &run.tables.series, a);
+        if rows.is_empty() {
+            continue;
+        }
+        println!("  the paper's fixed point (Freund, Phys. Rev. Fluids 9, 053302, 2024):");
+        println!("             {:<28} {:>10} {:>10}", "", "this run", "paper");
+        for h in rows {
+            // five decimals, trailing zeros dropped (1031, 1, 0.85293)
+            let run = h.run.map_or("-".to_string(), |v| {
+                let s = format!("{v:.5}");
+                s.trim_end_matches('0').trim_end_matches('.').to_string()
+            });
+            println!(
+                "             {:<28} {:>10} {:>10}",
+                h.quantity, run, h.paper
+            );
+        }
+    }
     Ok(sim::exit_code(report.ending))
 }

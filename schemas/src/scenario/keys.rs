@@ -36,7 +36,25 @@ const SECTIONS: &[(&str, &[&str])] = &[
     ("physics.ramp.*", &["to", "t_start", "t_end"]),
     ("object", &["fixed", "u_x", "u_y", "omega"]),
     ("initial", &["state", "lam1", "angle", "seed", "noise"]),
-    ("discretisation", &["k", "n_theta", "n_r", "grading", "dt"]),
+    (
+        "discretisation",
+        &["k", "n_theta", "n_r", "grading", "dt", "solver"],
+    ),
+    (
+        "discretisation.solver",
+        &[
+            "closure",
+            "stokes_reuse",
+            "stokes_tol",
+            "stokes_max_age",
+            "stokes_max_iterations",
+            "d_reuse",
+            "d_tol",
+            "d_max_age",
+            "d_max_iterations",
+            "factorization",
+        ],
+    ),
     (
         "run",
         &[

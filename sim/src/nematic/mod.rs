@@ -40,10 +40,12 @@
 
 mod initial;
 mod operator;
+mod solver;
 mod stepper;
 
 pub use initial::{InitialField, director_angle, initial_d, random_modes};
 pub use operator::{DOperator, OperatorError, QuadGeometry};
+pub use solver::{DReuse, SolverParams};
 pub use stepper::{
     DPreconditioner, FlowOutput, PreconditionerSource, State, StepError, StepParams, StepTimings,
     Stepper, StokesMemory,

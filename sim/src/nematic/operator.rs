@@ -2,6 +2,7 @@
 //! their SPD combination `c M + d_T K` with one symbolic Cholesky analysis
 //! per mesh topology, and the element quadrature geometry they need.
 
+use super::solver::SolverParams;
 use crate::fem::{GEOM_STRIDE, Lagrange1d, Tabulation, gauss_legendre, gemm};
 use crate::geometry::Vec2;
 use crate::mesh::Mesh;
@@ -112,6 +113,15 @@ pub struct OperatorError(pub String);
 impl DOperator {
     /// Analyses the pattern of `mesh` (with `nq` Gauss points per direction).
     pub fn new(mesh: &Mesh, nq: usize) -> Result<Self, OperatorError> {
+        Self::with_factorization(mesh, nq, SolverParams::default().d_factorization)
+    }
+
+    /// As [`DOperator::new`], with the sparse Cholesky chosen by `threshold`.
+    pub fn with_factorization(
+        mesh: &Mesh,
+        nq: usize,
+        threshold: faer::sparse::linalg::SupernodalThreshold,
+    ) -> Result<Self, OperatorError> {
         let k = mesh.k;
         let basis = Lagrange1d::gll(k);
         let (qx, _) = gauss_legendre(nq);
@@ -163,7 +173,7 @@ impl DOperator {
         let perm = PermutedLower::new(n, &col_ptr, &row_idx, false)
             .map_err(|e| OperatorError(format!("AMD order: {e}")))?;
         let symbolic = perm
-            .analyse(d_threshold())
+            .analyse(threshold)
             .map_err(|e| OperatorError(format!("symbolic Cholesky: {e}")))?;
         let l_values = vec![0.0; symbolic.len_val()];
         let factor_buf = MemBuffer::new(
@@ -486,18 +496,6 @@ const D_GROUPS: usize = 8;
 /// Scratch per group: `w V`, `G`, `w G`.
 fn d_scratch_len(nb: usize, nq2: usize) -> usize {
     5 * nb * nq2
-}
-
-/// Simplicial Cholesky for the D system: its PCG makes three two-column
-/// triangular solves per step: the D solves took 0.42 to 0.52 ms per step
-/// against 0.54 to 0.61 supernodal (`activenem bench step`, k = 3 on
-/// 24 x 4, three runs back to back).
-/// With `ACTIVENEM_SUPERNODAL` set, what it says for both systems.
-fn d_threshold() -> faer::sparse::linalg::SupernodalThreshold {
-    match std::env::var_os("ACTIVENEM_SUPERNODAL") {
-        Some(_) => crate::stokes::supernodal_threshold(),
-        None => faer::sparse::linalg::SupernodalThreshold::FORCE_SIMPLICIAL,
-    }
 }
 
 /// `c M + d K` applied without the matrices, batched over all elements:

@@ -7,14 +7,15 @@
 //! then moves `D` and the object to level `n + 1`. Nothing allocates after
 //! construction.
 
+use super::solver::{DReuse, SolverParams};
 use super::{
     DOperator, NematicParams, QuadFields, QuadGeometry, active_stress, closure_at_quadrature,
     lam1_range, point_rhs,
 };
-use crate::closure::{Bingham, BinghamParams, ClosureError, Solver};
+use crate::closure::{Bingham, BinghamParams, ClosureError};
 use crate::geometry::Vec2;
 use crate::mesh::Mesh;
-use crate::stokes::{Forcing, ObjectLoads, Reuse, RigidDof, StokesError, StokesSolver};
+use crate::stokes::{Forcing, ObjectLoads, RigidDof, StokesError, StokesSolver};
 use std::time::Instant;
 
 /// Why a step failed.
@@ -220,17 +221,6 @@ impl StepTimings {
     }
 }
 
-/// The Stokes solver's reuse of factorizations: [`Reuse::default`], or none
-/// with `ACTIVENEM_STOKES_REUSE=0` (a factorization every step, to compare;
-/// the results differ at the GMRES tolerance: test
-/// `reused_factorizations_follow_fresh_ones_at_every_step`).
-fn stokes_reuse() -> Option<Reuse> {
-    match std::env::var("ACTIVENEM_STOKES_REUSE").as_deref() {
-        Ok("0") => None,
-        _ => Some(Reuse::default()),
-    }
-}
-
 /// Seconds since `t0`, resetting `t0` to now.
 fn lap(t0: &mut Instant) -> f64 {
     let now = Instant::now();
@@ -271,8 +261,8 @@ pub struct Stepper {
     /// What the held Cholesky factorization of the D system was factored
     /// from, and its age in solves (`None`: the next D solve factors).
     d_pre: Option<DPreconditioner>,
-    /// Whether the D solves reuse an older factorization (PCG).
-    d_reuse: bool,
+    /// Reuse of an older D factorization by PCG (`None`: factor every step).
+    d_reuse: Option<DReuse>,
     /// The PCG guess and solution of the D system, both components.
     d_guess: Vec<f64>,
     /// D at level n - 2, for the PCG's quadratic start; solver memory, not
@@ -336,23 +326,6 @@ pub struct DPreconditioner {
     pub age: u64,
 }
 
-/// Most D solves one factorization preconditions.
-const D_MAX_AGE: u64 = 200;
-/// Most PCG iterations before the D system is factored afresh.
-const D_MAX_ITERATIONS: usize = 10;
-/// Relative residual the D system's PCG reaches, per component: 1e-10
-/// (1e-12 until session 5) takes 1.56 instead of 2.34 iterations per step in
-/// the transient (`activenem bench step`); with the Stokes tolerance at 1e-8
-/// the two moved r_o by at most 2.1e-8 over the main job's t = 1000, and
-/// r_eq of the fixed-point scene keeps its 10 digits.
-const D_TOL: f64 = 1e-10;
-
-/// Whether the D solves reuse an older factorization: yes, unless
-/// `ACTIVENEM_D_REUSE=0` (a factorization every step, to compare).
-fn d_reuse() -> bool {
-    std::env::var("ACTIVENEM_D_REUSE").as_deref() != Ok("0")
-}
-
 /// The input of the Stokes matrix the preconditioning factorization was
 /// built from: assembling it again gives the same factorization bit for bit.
 #[derive(Debug, Clone, PartialEq)]
@@ -396,7 +369,8 @@ impl std::fmt::Debug for Stepper {
 
 impl Stepper {
     /// Sets up the solver on `mesh` at object centre `x_o` with nodal `D`
-    /// (`d = [D11 | D12]`), time step `dt`, and the rigid DOFs.
+    /// (`d = [D11 | D12]`), time step `dt`, the rigid DOFs, the smallest
+    /// gap to the wall a step may leave, and the solver settings.
     pub fn new(
         mesh: Mesh,
         x_o: Vec2,
@@ -404,12 +378,14 @@ impl Stepper {
         dt: f64,
         rigid: [RigidDof; 3],
         min_gap: f64,
+        solver: &SolverParams,
     ) -> Result<Self, StepError> {
         let nq = mesh.k + 3;
         let mut stokes = StokesSolver::new(mesh.clone(), Some(nq), x_o)?;
         stokes.set_rigid(rigid);
-        stokes.set_reuse(stokes_reuse());
-        let op = DOperator::new(&mesh, nq)?;
+        stokes.set_reuse(solver.stokes_reuse);
+        stokes.set_factorization(solver.stokes_factorization);
+        let op = DOperator::with_factorization(&mesh, nq, solver.d_factorization)?;
         let n = op.n();
         if d.len() != 2 * n {
             return Err(StepError::Length {
@@ -425,12 +401,8 @@ impl Stepper {
         let n_el = mesh.n_elements();
         let nb = op.tab.nb();
         Ok(Self {
-            // Halley's method: warm-started from the last step's b it
-            // converges in 2 evaluations where Newton needs 3 (closure
-            // module docs); the closure column of `activenem bench step`
-            // fell from 0.35 to 0.30 ms at k = 3 on 24 x 4 (best of two).
             closure: Bingham::with_params(BinghamParams {
-                solver: Solver::Halley,
+                solver: solver.closure,
                 ..BinghamParams::default()
             }),
             stokes,
@@ -469,7 +441,7 @@ impl Stepper {
             },
             pending: None,
             d_pre: None,
-            d_reuse: d_reuse(),
+            d_reuse: solver.d_reuse,
             d_guess: vec![0.0; 2 * n],
             d_older: OlderLevel::new(2 * n),
             b_older: OlderLevel::new(nqt),
@@ -802,8 +774,10 @@ impl Stepper {
     /// preconditioned with the held factorization when that may be reused
     /// and converges, otherwise assembling and factoring on the new mesh.
     fn solve_d(&mut self, x_next: Vec2, c: f64, d: f64, t0: &mut Instant) -> Result<(), StepError> {
-        let reuse = self.d_reuse && matches!(self.d_pre, Some(p) if p.age < D_MAX_AGE && p.c == c);
-        if reuse {
+        let reuse = self
+            .d_reuse
+            .filter(|r| matches!(self.d_pre, Some(p) if p.age < r.max_age && p.c == c));
+        if let Some(r) = reuse {
             // rhs += M^(n+1) comb, without the matrix
             let (mc, guess) = (&mut self.mcomb, &mut self.d_guess);
             self.op.apply_two(&self.geom_next, 1.0, 0.0, &self.comb, mc);
@@ -836,8 +810,8 @@ impl Stepper {
                 d,
                 &self.rhs,
                 guess,
-                D_TOL,
-                D_MAX_ITERATIONS,
+                r.tol,
+                r.max_iterations,
             )?;
             if let Some(its) = done {
                 self.timings.d_iterations += its as f64;
@@ -918,11 +892,11 @@ impl Stepper {
         Ok(())
     }
 
-    /// Turns the D system's reuse of older factorizations on or off (on by
-    /// default unless `ACTIVENEM_D_REUSE=0`).
-    pub fn set_d_reuse(&mut self, on: bool) {
-        self.d_reuse = on;
-        if !on {
+    /// Sets the D system's reuse of older factorizations (`None`: factor
+    /// every step).
+    pub fn set_d_reuse(&mut self, reuse: Option<DReuse>) {
+        self.d_reuse = reuse;
+        if reuse.is_none() {
             self.d_pre = None;
         }
     }

@@ -164,19 +164,9 @@ impl SupernodalSolve {
     }
 }
 
-/// Supernodal factorization, always: faer's automatic choice (a flop-ratio
-/// heuristic) picks the simplicial one for our high-order matrices, which
-/// `activenem bench step` measured 4x slower (5.9 ms against 1.4 ms for the
-/// Stokes LDL^T at k = 3, 24 x 4). `ACTIVENEM_SUPERNODAL=0` forces the
-/// simplicial one, `auto` faer's choice, to compare (for the D system too,
-/// which is otherwise simplicial).
-pub fn supernodal_threshold() -> SupernodalThreshold {
-    match std::env::var("ACTIVENEM_SUPERNODAL").as_deref() {
-        Ok("0") => SupernodalThreshold::FORCE_SIMPLICIAL,
-        Ok("auto") => SupernodalThreshold::AUTO,
-        _ => SupernodalThreshold::FORCE_SUPERNODAL,
-    }
-}
+/// The threshold the fill-reducing order is computed under: the order (AMD)
+/// does not depend on it, only the symbolic factorization does.
+const ORDERING_THRESHOLD: SupernodalThreshold = SupernodalThreshold::FORCE_SUPERNODAL;
 
 pub(crate) fn sym<'a>(
     n: usize,
@@ -226,7 +216,7 @@ impl PermutedLower {
             side,
             SymmetricOrdering::Amd,
             CholeskySymbolicParams {
-                supernodal_flop_ratio_threshold: supernodal_threshold(),
+                supernodal_flop_ratio_threshold: ORDERING_THRESHOLD,
                 ..Default::default()
             },
         )
@@ -429,9 +419,10 @@ impl LdltState {
         col_ptr: &[usize],
         row_idx: &[usize],
         signs: Vec<i8>,
+        threshold: SupernodalThreshold,
     ) -> Result<Self, String> {
         let perm = PermutedLower::new(n, col_ptr, row_idx, true)?;
-        let symbolic = perm.analyse(supernodal_threshold())?;
+        let symbolic = perm.analyse(threshold)?;
         let factor_buf = MemBuffer::new(
             symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default()),
         );
@@ -562,7 +553,8 @@ mod tests {
     #[test]
     fn plain_supernodal_solves_match_faer() {
         let (n, cp, ri, va, signs) = saddle(24);
-        let mut st = LdltState::new(n, &cp, &ri, signs).unwrap();
+        let mut st =
+            LdltState::new(n, &cp, &ri, signs, SupernodalThreshold::FORCE_SUPERNODAL).unwrap();
         assert!(st.plan.is_some(), "the factorization is supernodal");
         st.factor(&va, 5.0).unwrap();
         let b: Vec<f64> = (0..n).map(|i| ((i * 7) % 13) as f64 - 6.0).collect();

@@ -40,9 +40,9 @@ mod resistance;
 
 pub use bench::{BenchRow, bench_stokes, bench_stokes_default, sample_forcing};
 pub(crate) use krylov::dot;
+pub use linsolve::LinearSolver;
 pub(crate) use linsolve::PermutedLower;
 use linsolve::{LdltState, LuState};
-pub use linsolve::{LinearSolver, supernodal_threshold};
 use matfree::{BatchWork, MatrixFree};
 pub use resistance::{Resistance, resistance_matrix};
 
@@ -264,6 +264,9 @@ pub struct StokesSolver {
     diag_pos: Vec<usize>,
     lu: Option<LuState>,
     ldlt: Option<LdltState>,
+    /// The LDL^T's supernodal threshold (supernodal by default: faer's
+    /// heuristic picks the simplicial one, measured 4x slower here).
+    threshold: faer::sparse::linalg::SupernodalThreshold,
     reuse: Option<Reuse>,
     gmres: Option<krylov::Gmres>,
     /// Solves since `ldlt` was factored, while it may precondition.
@@ -527,6 +530,7 @@ impl StokesSolver {
             diag_pos,
             lu: None,
             ldlt: None,
+            threshold: faer::sparse::linalg::SupernodalThreshold::FORCE_SUPERNODAL,
             reuse: None,
             gmres: None,
             pre_age: None,
@@ -924,7 +928,7 @@ impl StokesSolver {
                         .map(|i| if i < self.p_offset { 1 } else { -1 })
                         .collect();
                     self.ldlt = Some(
-                        LdltState::new(n, &self.col_ptr, &self.row_idx, signs)
+                        LdltState::new(n, &self.col_ptr, &self.row_idx, signs, self.threshold)
                             .map_err(StokesError::Factor)?,
                     );
                 }
@@ -1153,6 +1157,20 @@ impl StokesSolver {
     /// A solve that does not reach `tol` within `max_iterations` factors
     /// afresh, so the accuracy is that of `tol` in every case.
     pub fn set_reuse(&mut self, reuse: Option<Reuse>) {
+        self.set_reuse_inner(reuse);
+    }
+
+    /// The LDL^T factorization's supernodal threshold (the next
+    /// factorization analyses the matrix afresh under it).
+    pub fn set_factorization(&mut self, threshold: faer::sparse::linalg::SupernodalThreshold) {
+        if threshold != self.threshold {
+            self.threshold = threshold;
+            self.ldlt = None;
+            self.pre_age = None;
+        }
+    }
+
+    fn set_reuse_inner(&mut self, reuse: Option<Reuse>) {
         if reuse.map(|r| r.max_iterations) != self.reuse.map(|r| r.max_iterations) {
             self.gmres = None;
         }
