@@ -14,8 +14,7 @@ use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-/// The embedded default scenario (`data/scenarios/default.toml`).
-pub const DEFAULT_SCENARIO: &str = include_str!("../../data/scenarios/default.toml");
+pub use activenem_schemas::scenario::DEFAULT_SCENARIO;
 
 /// Exit code of a stage that has not been built yet.
 pub const NOT_BUILT: u8 = 3;
@@ -25,7 +24,7 @@ pub const NOT_BUILT: u8 = 3;
 /// Simulates the object and the orientation tensor D (MCAP), tracks the
 /// +-1/2 defects and the object's charge m_o (Parquet), labels the outcome
 /// (fixed point, limit cycle, chaos) and replays runs in Rerun.
-/// All quantities are non-dimensional as in MODEL.md (object radius a = 1).
+/// All quantities are non-dimensional as in docs/model.md (object radius a = 1).
 #[derive(Debug, Parser)]
 #[command(name = "activenem", version, about, long_about)]
 pub struct Cli {
@@ -125,7 +124,7 @@ enum Command {
         #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
         sets: Vec<String>,
     },
-    /// The sharply aligned model (MODEL.md): the wall-ward force on the held
+    /// The sharply aligned model (docs/model.md): the wall-ward force on the held
     /// object against its offset r_o, split into pressure, viscous and active
     /// parts, the equilibrium r_eq and its stability, and the force plot
     /// (SVG and PNG).

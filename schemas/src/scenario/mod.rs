@@ -26,6 +26,11 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 pub use activenem_ground::geometry::Container;
+
+/// The embedded default scenario (`data/scenarios/default.toml`): what
+/// `activenem run` with no arguments runs, and a sweep's base when it names
+/// none.
+pub const DEFAULT_SCENARIO: &str = include_str!("../../../data/scenarios/default.toml");
 pub use validate::container_of;
 
 /// Everything that can go wrong reading a scenario. Every message names the
@@ -211,7 +216,7 @@ impl Ramps {
     }
 }
 
-/// `[physics]`: the non-dimensional parameters of MODEL.md.
+/// `[physics]`: the non-dimensional parameters of docs/model.md.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Physics {

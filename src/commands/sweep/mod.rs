@@ -6,15 +6,12 @@
 //! per point, with `sweep_status.json` and `sweep.log`), `manifest.parquet`
 //! (one row per point) and, for Slurm, `slurm/`.
 
-mod local;
-mod manifest;
-mod slurm;
-mod spec;
 mod task;
 
+use activenem_sweep::manifest::{self, State};
+use activenem_sweep::spec::{self, Plan};
+use activenem_sweep::{local, slurm};
 use anyhow::{Context, bail};
-use manifest::State;
-use spec::Plan;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -246,7 +243,8 @@ fn start(args: SweepArgs) -> anyhow::Result<ExitCode> {
                 bail!("--jobs 0 is not allowed (allowed: 1 or more)");
             }
             let start = std::time::Instant::now();
-            let report = local::run_pool(&dir, &plan, &todo, jobs)?;
+            let exe = std::env::current_exe().context("finding the activenem binary")?;
+            let report = local::run_pool(&exe, &dir, &plan, &todo, jobs)?;
             let statuses = manifest::rebuild(&dir, &plan)?;
             println!(
                 "{} ({:.1} s)",
@@ -272,7 +270,8 @@ fn start(args: SweepArgs) -> anyhow::Result<ExitCode> {
         }
         Executor::Slurm => {
             let sub = slurm::Submission::new(&plan, &todo);
-            let script = slurm::write_script(&dir, &plan, &plan.slurm, &sub)?;
+            let exe = std::env::current_exe().context("finding the activenem binary")?;
+            let script = slurm::write_script(&exe, &dir, &plan, &plan.slurm, &sub)?;
             println!("script: {}", script.display());
             if args.emit {
                 manifest::rebuild(&dir, &plan)?;

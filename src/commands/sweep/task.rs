@@ -3,12 +3,12 @@
 //! the previous link of a chain), track, analyze; its status file records
 //! the outcome and the manifest is rebuilt.
 
-use super::manifest::{self, State, Status};
-use super::spec::Point;
 use crate::commands::sim;
 use activenem_schemas::recording::Recording;
 use activenem_schemas::scenario::Scenario;
 use activenem_sim::simulation::Ending;
+use activenem_sweep::manifest::{self, State, Status};
+use activenem_sweep::spec::Point;
 use anyhow::{Context, anyhow, bail};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;

@@ -5,8 +5,8 @@
 //! `--dependency=afterok:<previous link>`.
 //! `slurm/submit.sh` holds the same `sbatch` calls for `--emit`.
 
-use super::manifest::{self, State};
-use super::spec::{Plan, SlurmSpec};
+use crate::manifest::{self, State};
+use crate::spec::{Plan, SlurmSpec};
 use anyhow::{Context, bail};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -67,15 +67,16 @@ impl Submission {
     }
 }
 
-/// Writes the batch script and `submit.sh`; returns the script's path.
+/// Writes the batch script and `submit.sh`, whose tasks run `exe sweep
+/// task ...` (`exe`: the activenem binary); returns the script's path.
 pub fn write_script(
+    exe: &Path,
     dir: &Path,
     plan: &Plan,
     opts: &SlurmSpec,
     sub: &Submission,
 ) -> anyhow::Result<PathBuf> {
-    let exe = std::env::current_exe().context("finding the activenem binary")?;
-    let exe = exe.canonicalize().unwrap_or(exe);
+    let exe = exe.canonicalize().unwrap_or_else(|_| exe.to_path_buf());
     let dir = dir
         .canonicalize()
         .with_context(|| format!("resolving {}", dir.display()))?;

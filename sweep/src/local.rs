@@ -3,8 +3,8 @@
 //! Ctrl-C is passed to every child (SIGINT): each writes a checkpoint and
 //! exits 130, its run is marked interrupted and resumes on the next attempt.
 
-use super::manifest::{self, State, Status};
-use super::spec::Plan;
+use crate::manifest::{self, State, Status};
+use crate::spec::Plan;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::os::unix::process::ExitStatusExt;
@@ -37,14 +37,15 @@ fn sigint(pid: u32) {
 }
 
 /// Runs the points `todo` (names, in plan order) with at most `jobs`
-/// children at once. A chain link starts once its previous link is done.
+/// children at once, each `exe sweep task ...` (`exe`: the activenem
+/// binary). A chain link starts once its previous link is done.
 pub fn run_pool(
+    exe: &Path,
     dir: &Path,
     plan: &Plan,
     todo: &[String],
     jobs: usize,
 ) -> anyhow::Result<PoolReport> {
-    let exe = std::env::current_exe().context("finding the activenem binary")?;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let threads = (cores / jobs.max(1)).max(1);
     let stop = Arc::new(AtomicBool::new(false));
@@ -178,7 +179,7 @@ pub fn run_pool(
                 .append(true)
                 .open(rd.join("sweep.log"))
                 .with_context(|| format!("opening {}", rd.join("sweep.log").display()))?;
-            let mut cmd = Command::new(&exe);
+            let mut cmd = Command::new(exe);
             cmd.arg("sweep")
                 .arg("task")
                 .arg(dir)

@@ -344,7 +344,7 @@ pub fn expand(file: &SweepFile, default_name: &str, dir: &Path) -> anyhow::Resul
         }
         (None, Some(t)) => toml::to_string(t).context("the inline [scenario]")?,
         (Some(_), Some(_)) => bail!("give `base = \"FILE\"` or an inline [scenario], not both"),
-        (None, None) => super::super::DEFAULT_SCENARIO.to_string(),
+        (None, None) => activenem_schemas::scenario::DEFAULT_SCENARIO.to_string(),
     };
     // the base with the sweep's own overrides must be valid on its own
     Scenario::from_toml_str(&base, &file.set).context("the base scenario with `set`")?;

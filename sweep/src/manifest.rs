@@ -7,7 +7,7 @@
 //! children, Slurm array tasks) may finish at once: the last rebuild sees
 //! every status written before it.
 
-use super::spec::{Plan, Point};
+use crate::spec::{Plan, Point};
 use anyhow::Context;
 use arrow_array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt32Array};
 use arrow_schema::{DataType, Field, Schema};
