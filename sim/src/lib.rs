@@ -8,6 +8,7 @@ pub mod aligned;
 pub mod closure;
 pub mod fem;
 pub mod geometry;
+pub mod linalg;
 pub mod mesh;
 pub mod nematic;
 pub mod simulation;

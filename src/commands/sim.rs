@@ -3,10 +3,7 @@
 //! resume.
 
 use super::{DEFAULT_SCENARIO, ScenarioArgs};
-use activenem_schemas::SCHEMA_VERSION;
-use activenem_schemas::mesh::MeshTopology;
-use activenem_schemas::proto;
-use activenem_schemas::recording::{Recording, RecordingWriter};
+use activenem_schemas::recording::Recording;
 use activenem_schemas::scenario::Scenario;
 use activenem_sim::simulation::{Ending, McapWriter, Simulation};
 use anyhow::{Context, bail};
@@ -36,25 +33,6 @@ pub struct SimArgs {
     pub scenario_args: ScenarioArgs,
 }
 
-/// The run config message of a scenario.
-pub fn run_config(s: &Scenario) -> proto::RunConfig {
-    proto::RunConfig {
-        schema_version: SCHEMA_VERSION,
-        code_version: env!("CARGO_PKG_VERSION").into(),
-        scenario_toml: s.to_toml(),
-        scenario_name: s.name.clone(),
-    }
-}
-
-/// Creates `path` with the config and the mesh topology of `s`.
-pub fn start_recording(path: &Path, s: &Scenario) -> anyhow::Result<RecordingWriter> {
-    let d = &s.discretisation;
-    let topology = MeshTopology::o_grid(d.k, d.n_theta, d.n_r);
-    let mut w = RecordingWriter::create(path, &run_config(s))?;
-    w.write_topology(&topology.to_proto(&s.container().describe(), s.geometry.object_radius))?;
-    Ok(w)
-}
-
 /// What `simulate` did.
 #[derive(Debug)]
 pub struct SimReport {
@@ -71,30 +49,28 @@ pub fn simulate(
     dir: &Path,
     resume: Option<&Recording>,
 ) -> anyhow::Result<SimReport> {
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    std::fs::write(dir.join("scenario.toml"), scenario.to_toml())
-        .with_context(|| format!("writing {}", dir.join("scenario.toml").display()))?;
     let mcap = dir.join("run.mcap");
     let partial = dir.join("run.mcap.partial");
     let mut sim = Simulation::new(scenario.clone())?;
-    let mut writer = start_recording(&partial, &scenario)?;
-    if let Some(rec) = resume {
-        let ck = rec.last_checkpoint.as_ref().with_context(|| {
-            format!("{} holds no checkpoint to resume from", rec.path.display())
-        })?;
-        sim.restore(ck)?;
-        for f in rec.frames() {
-            let f = f?;
-            if f.step < ck.step {
-                writer.write_frame(&f)?;
-            }
+    // The checkpoint is checked (restored) before the partial file is
+    // created: a refused resume leaves every file as it was, the input
+    // (which may be this very `run.mcap.partial`) included.
+    let ck = match resume {
+        Some(rec) => {
+            let ck = rec.last_checkpoint.as_ref().with_context(|| {
+                format!("{} holds no checkpoint to resume from", rec.path.display())
+            })?;
+            sim.restore(ck)?;
+            Some(ck)
         }
-        for o in rec.objects.iter().filter(|o| o.step < ck.step) {
-            writer.write_object(o)?;
-        }
-        for d in rec.diagnostics.iter().filter(|d| d.step < ck.step) {
-            writer.write_diagnostics(d)?;
-        }
+        None => None,
+    };
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    std::fs::write(dir.join("scenario.toml"), scenario.to_toml())
+        .with_context(|| format!("writing {}", dir.join("scenario.toml").display()))?;
+    let mut writer = McapWriter::create(&partial, &sim).map_err(anyhow::Error::msg)?;
+    if let (Some(rec), Some(ck)) = (resume, ck) {
+        writer.replay(rec, ck.step).map_err(anyhow::Error::msg)?;
         eprintln!(
             "resuming {} from its checkpoint at t = {} (step {})",
             rec.path.display(),
@@ -102,7 +78,7 @@ pub fn simulate(
             ck.step
         );
     }
-    sim.add_writer(Box::new(McapWriter::new(writer)));
+    sim.add_writer(Box::new(writer));
     let flag = sim.interrupt_flag();
     // A second handler cannot be installed in one process: ignore that case.
     let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));

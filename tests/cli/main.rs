@@ -439,6 +439,44 @@ fn sim_stops_on_sigterm_with_a_checkpoint_and_resumes_bit_for_bit() {
 
 /// A negative `--ro` reaches the range check (a clear error naming the flag
 /// and the range) rather than clap's "unexpected argument".
+/// A resume the checkpoint refuses (another dt) leaves its input as it
+/// was, even when the input is the run folder's own `run.mcap.partial`
+/// (what kill -9 leaves): the partial file is created only after the
+/// checkpoint is accepted.
+#[test]
+fn a_refused_resume_leaves_the_recording_intact() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = scenarios().join("circle_fixed_point_smoke.toml");
+    let dir = tmp.path().join("run");
+    let o = activenem(
+        &["sim", scene.to_str().unwrap(), "-o", dir.to_str().unwrap()],
+        tmp.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    // a complete recording stands in for the partial file of a killed run
+    let partial = dir.join("run.mcap.partial");
+    std::fs::rename(dir.join("run.mcap"), &partial).unwrap();
+    let before = std::fs::read(&partial).unwrap();
+    let o = activenem(
+        &[
+            "sim",
+            "--resume",
+            partial.to_str().unwrap(),
+            "--set",
+            "discretisation.dt=0.025",
+        ],
+        tmp.path(),
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("checkpoint"), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read(&partial).unwrap(),
+        before,
+        "the input changed"
+    );
+    assert!(!dir.join("run.mcap").exists());
+}
+
 #[test]
 fn resistance_rejects_a_negative_offset_naming_the_flag() {
     let tmp = tempfile::tempdir().unwrap();

@@ -5,8 +5,8 @@
 use super::solver::SolverParams;
 use crate::fem::{GEOM_STRIDE, Lagrange1d, Tabulation, gauss_legendre, gemm};
 use crate::geometry::Vec2;
+use crate::linalg::{PermutedLower, dot};
 use crate::mesh::Mesh;
-use crate::stokes::{PermutedLower, dot};
 use faer::dyn_stack::{MemBuffer, MemStack};
 
 use faer::sparse::linalg::cholesky::{LltRef, SymbolicCholesky};

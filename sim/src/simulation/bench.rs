@@ -10,7 +10,6 @@
 use super::{McapWriter, SimError, Simulation, Writer, params_at};
 use crate::nematic::{StepError, StepTimings};
 use activenem_schemas::proto;
-use activenem_schemas::recording::RecordingWriter;
 use activenem_schemas::scenario::Scenario;
 use std::time::Instant;
 
@@ -78,10 +77,7 @@ pub fn bench_step(scenario: &Scenario, warmup: u64, steps: u64) -> Result<StepBe
         std::process::id(),
         sim.stepper.n_nodes()
     ));
-    let mut writer = McapWriter::new(
-        RecordingWriter::create(&path, &proto::RunConfig::default())
-            .map_err(|e| SimError::Write(e.to_string()))?,
-    );
+    let mut writer = McapWriter::create(&path, &sim).map_err(SimError::Write)?;
     let flow = sim
         .stepper
         .solve_flow(&params_at(&sim.scenario, sim.stepper.state.t))
@@ -104,7 +100,7 @@ pub fn bench_step(scenario: &Scenario, warmup: u64, steps: u64) -> Result<StepBe
     writer.finish().map_err(SimError::Write)?;
     let per_frame = start.elapsed().as_secs_f64() / reps as f64;
     let _ = std::fs::remove_file(&path);
-    let output = per_frame / sim.frame_every as f64;
+    let output = per_frame / super::Schedule::of(&sim.scenario).frame_every as f64;
 
     let n = sim.stepper.n_nodes();
     let stokes_dofs = sim.stepper.stokes.n_dofs();

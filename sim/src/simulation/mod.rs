@@ -1,5 +1,6 @@
 //! A `Simulation`: the coupled stepper, a clock, stop criteria and
-//! pluggable writers on shared schedules (after Oceananigans' `Simulation`).
+//! pluggable writers, each on its own [`Schedule`] (after Oceananigans'
+//! `Simulation` and output writers).
 //!
 //! Schedules are counted in steps (`round(interval / dt)`), so outputs fall
 //! on exact step indices and a resumed run writes exactly what an
@@ -11,12 +12,12 @@
 pub mod bench;
 mod writers;
 
-pub use writers::{McapWriter, MemoryWriter, Writer};
+pub use writers::{McapWriter, MemoryWriter, Recorded, Schedule, Writer, run_config};
 
 use crate::mesh::Mesh;
+use crate::nematic::checkpoint::Checkpointed;
 use crate::nematic::{
-    DPreconditioner, FlowOutput, InitialField, PreconditionerSource, SolverParams, State,
-    StepError, StepParams, Stepper, StokesMemory, initial_d,
+    FlowOutput, InitialField, SolverParams, StepError, StepParams, Stepper, initial_d,
 };
 use crate::stokes::RigidDof;
 use activenem_schemas::proto;
@@ -86,9 +87,6 @@ pub struct Simulation {
     /// The coupled stepper.
     pub stepper: Stepper,
     writers: Vec<Box<dyn Writer>>,
-    frame_every: u64,
-    checkpoint_every: u64,
-    object_every: u64,
     end_step: u64,
     interrupt: Arc<AtomicBool>,
     record_u: bool,
@@ -118,8 +116,20 @@ pub fn mesh_of(s: &Scenario) -> Result<Mesh, SimError> {
     .map_err(|e| SimError::Setup(e.to_string()))
 }
 
-fn steps_of(interval: f64, dt: f64) -> u64 {
-    ((interval / dt).round() as u64).max(1)
+fn frame_every(s: &Schedule) -> u64 {
+    s.frame_every
+}
+
+fn object_every(s: &Schedule) -> u64 {
+    s.object_every
+}
+
+fn checkpoint_every(s: &Schedule) -> u64 {
+    s.checkpoint_every
+}
+
+fn every_step(_: &Schedule) -> u64 {
+    1
 }
 
 /// The physical parameters at time `t` (ramps applied).
@@ -174,10 +184,7 @@ impl Simulation {
             .map_err(|e| SimError::Setup(e.to_string()))?;
         let r = &scenario.run;
         Ok(Self {
-            frame_every: steps_of(r.output_interval, dt),
-            checkpoint_every: steps_of(r.checkpoint_interval, dt),
-            object_every: u64::from(r.object_every),
-            end_step: steps_of(r.t_end, dt),
+            end_step: writers::steps_of(r.t_end, dt),
             record_u: scenario.output.fields.contains(&Field::U),
             record_p: scenario.output.fields.contains(&Field::P),
             scenario,
@@ -187,7 +194,8 @@ impl Simulation {
         })
     }
 
-    /// Adds a writer; every writer receives every record.
+    /// Adds a writer; it receives the records its [`Writer::schedule`]
+    /// asks for.
     pub fn add_writer(&mut self, w: Box<dyn Writer>) {
         self.writers.push(w);
     }
@@ -198,62 +206,19 @@ impl Simulation {
         self.interrupt.clone()
     }
 
-    /// The checkpoint message of the current state.
+    /// The checkpoint message of the current state: every part of the
+    /// stepper, each written by itself ([`crate::nematic::checkpoint`]).
     pub fn checkpoint(&self) -> proto::Checkpoint {
         let st = &self.stepper.state;
-        let arr = |name: &str, values: &[f64]| proto::NamedArray {
-            name: name.into(),
-            values: values.to_vec(),
-        };
-        let mut arrays = vec![
-            arr("d", &st.d),
-            arr("d_prev", &st.d_prev),
-            arr("b_prev", &st.b_prev),
-            arr("b_warm", &st.b_warm),
-        ];
-        let mut scalars = vec![
-            arr("x_o", &st.x_o),
-            arr("x_o_prev", &st.x_o_prev),
-            arr("u_prev", &st.u_prev),
-            arr("has_prev", &[if st.has_prev { 1.0 } else { 0.0 }]),
-        ];
-        // The Stokes solver's memory (its last solution, and what its
-        // preconditioner was factored from), so a resumed run is bit for
-        // bit the uninterrupted one.
-        if let Some(m) = self.stepper.stokes_memory() {
-            arrays.push(arr("stokes_solution", &m.solution));
-            if let Some(p) = &m.previous {
-                arrays.push(arr("stokes_previous_solution", p));
-            }
-            if let Some(o) = &m.older {
-                arrays.push(arr("stokes_older_solution", o));
-            }
-            scalars.push(arr("stokes_residual", &[m.residual]));
-            scalars.push(arr("stokes_iterations", &[m.iterations as f64]));
-            if let Some((src, age)) = &m.preconditioner {
-                arrays.push(arr("stokes_pre_s", &src.s));
-                scalars.push(arr("stokes_pre_x_o", &src.x_o));
-                scalars.push(arr("stokes_pre_beta", &[src.beta]));
-                scalars.push(arr("stokes_pre_age", &[*age as f64]));
-            }
-        }
-        // What the D system's preconditioner was factored from.
-        if let Some(d) = self.stepper.d_older() {
-            arrays.push(arr("d_older", d));
-        }
-        if let Some(b) = self.stepper.b_older() {
-            arrays.push(arr("b_older", b));
-        }
-        if let Some(p) = self.stepper.d_preconditioner() {
-            scalars.push(arr("d_pre", &[p.x_o[0], p.x_o[1], p.c, p.d, p.age as f64]));
-        }
-        proto::Checkpoint {
+        let mut c = proto::Checkpoint {
             t: st.t,
             step: st.step,
             dt: self.stepper.dt(),
-            arrays,
-            scalars,
-        }
+            arrays: Vec::new(),
+            scalars: Vec::new(),
+        };
+        self.stepper.save(&mut c);
+        c
     }
 
     /// Restores the state of a checkpoint written by [`Simulation::checkpoint`].
@@ -265,91 +230,7 @@ impl Simulation {
                 self.stepper.dt()
             )));
         }
-        let get = |list: &[proto::NamedArray], name: &str| -> Result<Vec<f64>, SimError> {
-            list.iter()
-                .find(|a| a.name == name)
-                .map(|a| a.values.clone())
-                .ok_or_else(|| SimError::Checkpoint(format!("no array `{name}`")))
-        };
-        let two = |v: Vec<f64>, name: &str| -> Result<[f64; 2], SimError> {
-            v.try_into()
-                .map_err(|_| SimError::Checkpoint(format!("`{name}` is not a 2-vector")))
-        };
-        let state = State {
-            t: c.t,
-            step: c.step,
-            x_o: two(get(&c.scalars, "x_o")?, "x_o")?,
-            x_o_prev: two(get(&c.scalars, "x_o_prev")?, "x_o_prev")?,
-            u_prev: two(get(&c.scalars, "u_prev")?, "u_prev")?,
-            d: get(&c.arrays, "d")?,
-            d_prev: get(&c.arrays, "d_prev")?,
-            b_prev: get(&c.arrays, "b_prev")?,
-            b_warm: get(&c.arrays, "b_warm")?,
-            has_prev: get(&c.scalars, "has_prev")?.first() == Some(&1.0),
-        };
-        self.stepper
-            .set_state(state)
-            .map_err(|e| SimError::Checkpoint(e.to_string()))?;
-        // Checkpoints written before the solver kept a memory have none:
-        // the resumed run then factors at its first step.
-        if c.arrays.iter().any(|a| a.name == "stokes_solution") {
-            let one = |name: &str| -> Result<f64, SimError> {
-                get(&c.scalars, name)?
-                    .first()
-                    .copied()
-                    .ok_or_else(|| SimError::Checkpoint(format!("`{name}` is empty")))
-            };
-            let preconditioner = if c.arrays.iter().any(|a| a.name == "stokes_pre_s") {
-                Some((
-                    PreconditionerSource {
-                        s: get(&c.arrays, "stokes_pre_s")?,
-                        x_o: two(get(&c.scalars, "stokes_pre_x_o")?, "stokes_pre_x_o")?,
-                        beta: one("stokes_pre_beta")?,
-                    },
-                    one("stokes_pre_age")? as u64,
-                ))
-            } else {
-                None
-            };
-            let m = StokesMemory {
-                solution: get(&c.arrays, "stokes_solution")?,
-                previous: get(&c.arrays, "stokes_previous_solution").ok(),
-                older: get(&c.arrays, "stokes_older_solution").ok(),
-                residual: one("stokes_residual")?,
-                iterations: one("stokes_iterations")? as usize,
-                preconditioner,
-            };
-            self.stepper
-                .restore_stokes_memory(m)
-                .map_err(|e| SimError::Checkpoint(e.to_string()))?;
-        }
-        // Checkpoints without it: the closure's first warm start is b_warm.
-        if let Ok(v) = get(&c.arrays, "b_older") {
-            self.stepper
-                .restore_b_older(&v)
-                .map_err(|e| SimError::Checkpoint(e.to_string()))?;
-        }
-        // Checkpoints without it: the D PCG's first start is linear.
-        if let Ok(v) = get(&c.arrays, "d_older") {
-            self.stepper
-                .restore_d_older(&v)
-                .map_err(|e| SimError::Checkpoint(e.to_string()))?;
-        }
-        // Checkpoints without it: the resumed run factors at its first step.
-        if let Ok(v) = get(&c.scalars, "d_pre") {
-            let [x, y, cc, d, age]: [f64; 5] = v
-                .try_into()
-                .map_err(|_| SimError::Checkpoint("`d_pre` is not a 5-vector".into()))?;
-            self.stepper
-                .restore_d_preconditioner(DPreconditioner {
-                    x_o: [x, y],
-                    c: cc,
-                    d,
-                    age: age as u64,
-                })
-                .map_err(|e| SimError::Checkpoint(e.to_string()))?;
-        }
-        Ok(())
+        self.stepper.restore(c).map_err(SimError::Checkpoint)
     }
 
     fn frame(&self) -> proto::Frame {
@@ -407,12 +288,18 @@ impl Simulation {
         }
     }
 
-    fn each_writer(
+    /// Calls `f` on every writer whose schedule (`every` of it) is due at
+    /// `step`.
+    fn each_due(
         &mut self,
+        every: fn(&Schedule) -> u64,
+        step: u64,
         mut f: impl FnMut(&mut dyn Writer) -> Result<(), String>,
     ) -> Result<(), SimError> {
         for w in &mut self.writers {
-            f(w.as_mut()).map_err(SimError::Write)?;
+            if step.is_multiple_of(every(&w.schedule())) {
+                f(w.as_mut()).map_err(SimError::Write)?;
+            }
         }
         Ok(())
     }
@@ -446,6 +333,7 @@ impl Simulation {
         let mut slow_since: Option<f64> = None;
         let mut steps = 0u64;
         let mut last_wall = start.elapsed().as_secs_f64();
+        let mut last_frame_step = self.stepper.state.step;
         loop {
             let step = self.stepper.state.step;
             let t = self.stepper.state.t;
@@ -454,7 +342,10 @@ impl Simulation {
                 .stepper
                 .solve_flow(&p)
                 .map_err(|error| SimError::Step { t, step, error })?;
-            if step.is_multiple_of(self.frame_every) {
+            let due = |every: fn(&Schedule) -> u64, w: &dyn Writer| {
+                step.is_multiple_of(every(&w.schedule()))
+            };
+            if self.writers.iter().any(|w| due(frame_every, w.as_ref())) {
                 let frame = self.frame();
                 let wall_now = start.elapsed().as_secs_f64();
                 let diag = proto::Diagnostics {
@@ -466,19 +357,20 @@ impl Simulation {
                     newton_iterations_mean: flow.newton_mean,
                     stokes_residual: flow.stokes_residual,
                     wall_seconds_per_step: if steps > 0 {
-                        (wall_now - last_wall) / self.frame_every as f64
+                        (wall_now - last_wall) / (step - last_frame_step).max(1) as f64
                     } else {
                         0.0
                     },
                     gap: flow.gap,
                 };
                 last_wall = wall_now;
-                self.each_writer(|w| w.frame(&frame))?;
-                self.each_writer(|w| w.diagnostics(&diag))?;
+                last_frame_step = step;
+                self.each_due(frame_every, step, |w| w.frame(&frame))?;
+                self.each_due(frame_every, step, |w| w.diagnostics(&diag))?;
             }
-            if step.is_multiple_of(self.object_every) {
+            if self.writers.iter().any(|w| due(object_every, w.as_ref())) {
                 let o = self.object_state(&flow);
-                self.each_writer(|w| w.object(&o))?;
+                self.each_due(object_every, step, |w| w.object(&o))?;
             }
             let interrupted = self.interrupt.load(Ordering::Relaxed);
             let at_end = step >= self.end_step;
@@ -503,9 +395,16 @@ impl Simulation {
             } else {
                 None
             };
-            if step.is_multiple_of(self.checkpoint_every) || ending.is_some() {
+            let last = ending.is_some();
+            if last
+                || self
+                    .writers
+                    .iter()
+                    .any(|w| due(checkpoint_every, w.as_ref()))
+            {
                 let c = self.checkpoint();
-                self.each_writer(|w| w.checkpoint(&c))?;
+                let every: fn(&Schedule) -> u64 = if last { every_step } else { checkpoint_every };
+                self.each_due(every, step, |w| w.checkpoint(&c))?;
             }
             if let Some(e) = ending {
                 return Ok(e);

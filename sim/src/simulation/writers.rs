@@ -1,11 +1,53 @@
-//! Output writers: MCAP (the recording), in-memory (tests).
+//! Output writers: MCAP (the recording), in-memory (tests). Each writer
+//! owns its [`Schedule`] (as Oceananigans' output writers do): the
+//! simulation builds a record only when some writer is due for it, and
+//! hands it to the writers that are.
 
+use super::Simulation;
+use activenem_schemas::SCHEMA_VERSION;
+use activenem_schemas::mesh::MeshTopology;
 use activenem_schemas::proto;
-use activenem_schemas::recording::RecordingWriter;
+use activenem_schemas::recording::{Recording, RecordingWriter};
+use activenem_schemas::scenario::Scenario;
+use std::path::Path;
 use std::sync::{Arc, Mutex};
 
-/// Receives every record of a run. Errors are strings for the user.
+/// When a writer takes each kind of record: every `n`-th step (step 0
+/// included). A run's last step always gets a checkpoint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Schedule {
+    /// Steps between frames (and the diagnostics that go with them).
+    pub frame_every: u64,
+    /// Steps between object states.
+    pub object_every: u64,
+    /// Steps between checkpoints.
+    pub checkpoint_every: u64,
+}
+
+/// Steps in `interval` of time (at least one).
+pub(crate) fn steps_of(interval: f64, dt: f64) -> u64 {
+    ((interval / dt).round() as u64).max(1)
+}
+
+impl Schedule {
+    /// The run config's: frames every `run.output_interval`, object states
+    /// every `run.object_every` steps, checkpoints every
+    /// `run.checkpoint_interval`.
+    pub fn of(s: &Scenario) -> Self {
+        let (r, dt) = (&s.run, s.discretisation.dt);
+        Self {
+            frame_every: steps_of(r.output_interval, dt),
+            object_every: u64::from(r.object_every),
+            checkpoint_every: steps_of(r.checkpoint_interval, dt),
+        }
+    }
+}
+
+/// Receives the records of a run its [`Schedule`] asks for. Errors are
+/// strings for the user.
 pub trait Writer: Send {
+    /// When this writer takes each kind of record.
+    fn schedule(&self) -> Schedule;
     /// A frame (fields at one time).
     fn frame(&mut self, f: &proto::Frame) -> Result<(), String>;
     /// The object state.
@@ -21,12 +63,59 @@ pub trait Writer: Send {
 /// Writes `run.mcap` through [`RecordingWriter`].
 pub struct McapWriter {
     inner: Option<RecordingWriter>,
+    schedule: Schedule,
+}
+
+/// The run config message of a scenario.
+pub fn run_config(s: &Scenario) -> proto::RunConfig {
+    proto::RunConfig {
+        schema_version: SCHEMA_VERSION,
+        code_version: env!("CARGO_PKG_VERSION").into(),
+        scenario_toml: s.to_toml(),
+        scenario_name: s.name.clone(),
+    }
 }
 
 impl McapWriter {
     /// Wraps a recording writer that already holds the config and topology.
-    pub fn new(w: RecordingWriter) -> Self {
-        Self { inner: Some(w) }
+    pub fn new(w: RecordingWriter, schedule: Schedule) -> Self {
+        Self {
+            inner: Some(w),
+            schedule,
+        }
+    }
+
+    /// Creates `path` with the header of `sim`'s run: its resolved scenario
+    /// and the topology of its own mesh (the numbering of
+    /// `activenem_ground::ogrid`, the container and the object radius the
+    /// solver uses); records on the run config's schedule.
+    pub fn create(path: &Path, sim: &Simulation) -> Result<Self, String> {
+        let mesh = sim.stepper.mesh();
+        let topology = MeshTopology::o_grid(mesh.k as u32, mesh.n_theta as u32, mesh.n_r as u32);
+        let mut w =
+            RecordingWriter::create(path, &run_config(&sim.scenario)).map_err(|e| e.to_string())?;
+        w.write_topology(&topology.to_proto(&mesh.container.describe(), mesh.radius))
+            .map_err(|e| e.to_string())?;
+        Ok(Self::new(w, Schedule::of(&sim.scenario)))
+    }
+
+    /// Copies the records of `rec` before `step` (a resumed run's history
+    /// up to its checkpoint), in order.
+    pub fn replay(&mut self, rec: &Recording, step: u64) -> Result<(), String> {
+        let w = self.w()?;
+        for f in rec.frames() {
+            let f = f.map_err(|e| e.to_string())?;
+            if f.step < step {
+                w.write_frame(&f).map_err(|e| e.to_string())?;
+            }
+        }
+        for o in rec.objects.iter().filter(|o| o.step < step) {
+            w.write_object(o).map_err(|e| e.to_string())?;
+        }
+        for d in rec.diagnostics.iter().filter(|d| d.step < step) {
+            w.write_diagnostics(d).map_err(|e| e.to_string())?;
+        }
+        Ok(())
     }
 
     fn w(&mut self) -> Result<&mut RecordingWriter, String> {
@@ -37,6 +126,9 @@ impl McapWriter {
 }
 
 impl Writer for McapWriter {
+    fn schedule(&self) -> Schedule {
+        self.schedule
+    }
     fn frame(&mut self, f: &proto::Frame) -> Result<(), String> {
         self.w()?.write_frame(f).map_err(|e| e.to_string())
     }
@@ -72,14 +164,25 @@ pub struct Recorded {
     pub finished: bool,
 }
 
-/// Keeps every record in memory (for tests); clone the handle to read it.
-#[derive(Debug, Clone, Default)]
+/// Keeps every record its schedule asks for in memory (for tests); clone
+/// the handle to read it.
+#[derive(Debug, Clone)]
 pub struct MemoryWriter {
     /// The shared store.
     pub store: Arc<Mutex<Recorded>>,
+    /// When it takes each kind of record.
+    pub schedule: Schedule,
 }
 
 impl MemoryWriter {
+    /// An empty store on `schedule`.
+    pub fn new(schedule: Schedule) -> Self {
+        Self {
+            store: Arc::default(),
+            schedule,
+        }
+    }
+
     fn with<T>(&self, f: impl FnOnce(&mut Recorded) -> T) -> Result<T, String> {
         self.store
             .lock()
@@ -89,6 +192,9 @@ impl MemoryWriter {
 }
 
 impl Writer for MemoryWriter {
+    fn schedule(&self) -> Schedule {
+        self.schedule
+    }
     fn frame(&mut self, f: &proto::Frame) -> Result<(), String> {
         self.with(|r| r.frames.push(f.clone()))
     }
