@@ -2,7 +2,7 @@
 //!
 //! # The maths
 //!
-//! MODEL.md's D equation, for the two independent components `D11`, `D12`
+//! docs/model.md's D equation, for the two independent components `D11`, `D12`
 //! (`D22 = 1 - D11`, so `tr D = 1` exactly):
 //!
 //! ```text
@@ -38,8 +38,10 @@
 // Dense index loops are the clearest form for the element kernels.
 #![allow(clippy::needless_range_loop)]
 
+pub mod checkpoint;
 mod initial;
 mod operator;
+pub mod sbdf2;
 mod solver;
 mod stepper;
 

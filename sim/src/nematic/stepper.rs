@@ -7,6 +7,7 @@
 //! then moves `D` and the object to level `n + 1`. Nothing allocates after
 //! construction.
 
+use super::sbdf2;
 use super::solver::{DReuse, SolverParams};
 use super::{
     DOperator, NematicParams, QuadFields, QuadGeometry, active_stress, closure_at_quadrature,
@@ -696,16 +697,9 @@ impl Stepper {
         // object position at level n + 1 (SBDF2, BDF1 start)
         let dt = self.dt;
         let st = &self.state;
-        let x_next = if st.has_prev {
-            [
-                (4.0 * st.x_o[0] - st.x_o_prev[0]) / 3.0
-                    + 2.0 * dt / 3.0 * (2.0 * flow.u[0] - st.u_prev[0]),
-                (4.0 * st.x_o[1] - st.x_o_prev[1]) / 3.0
-                    + 2.0 * dt / 3.0 * (2.0 * flow.u[1] - st.u_prev[1]),
-            ]
-        } else {
-            [st.x_o[0] + dt * flow.u[0], st.x_o[1] + dt * flow.u[1]]
-        };
+        let hp = st.has_prev;
+        let x_next = [0, 1]
+            .map(|c| sbdf2::position(st.x_o[c], st.x_o_prev[c], flow.u[c], st.u_prev[c], dt, hp));
         let gap = self.mesh.container.gap(x_next, self.mesh.radius);
         if gap.is_nan() || gap < self.min_gap {
             return Err(StepError::Contact {
@@ -722,28 +716,16 @@ impl Stepper {
         // rhs = M^(n+1) (2 D^n - D^(n-1) / 2) / dt + 2 b^n - b^(n-1)
         // (BDF1 start: M^(n+1) D^n / dt + b^n): here the explicit part and
         // `comb`, the argument of M^(n+1).
-        let c0 = if st.has_prev { 1.5 } else { 1.0 };
-        if st.has_prev {
-            for (((c, &dn), &dp), (r, (&bn, &bp))) in self
-                .comb
-                .iter_mut()
-                .zip(&st.d)
-                .zip(&st.d_prev)
-                .zip(self.rhs.iter_mut().zip(self.b_now.iter().zip(&st.b_prev)))
-            {
-                *c = (2.0 * dn - 0.5 * dp) / dt;
-                *r = 2.0 * bn - bp;
-            }
-        } else {
-            for ((c, &dn), (r, &bn)) in self
-                .comb
-                .iter_mut()
-                .zip(&st.d)
-                .zip(self.rhs.iter_mut().zip(&self.b_now))
-            {
-                *c = dn / dt;
-                *r = bn;
-            }
+        let c0 = sbdf2::mass_coefficient(hp);
+        for (((c, &dn), &dp), (r, (&bn, &bp))) in self
+            .comb
+            .iter_mut()
+            .zip(&st.d)
+            .zip(&st.d_prev)
+            .zip(self.rhs.iter_mut().zip(self.b_now.iter().zip(&st.b_prev)))
+        {
+            *c = sbdf2::mass_argument(dn, dp, dt, hp);
+            *r = sbdf2::extrapolated(bn, bp, hp);
         }
         self.solve_d(x_next, c0 / dt, d_t_next, &mut t0)?;
         self.timings.steps += 1;

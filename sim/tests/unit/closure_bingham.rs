@@ -1,8 +1,7 @@
 //! The exact Bingham closure against an independent quadrature, its branch
 //! switches, Newton counts, rotation invariance and bad input.
 
-#[path = "closure_quadrature.rs"]
-mod quad;
+use super::closure_quadrature as quad;
 
 use activenem_sim::closure::bessel::{self, TABLE_B_MAX, TABLE_B_MIN};
 use activenem_sim::closure::bingham::{self, LAM1_ALIGN, S_ISO};

@@ -3,7 +3,7 @@
 //! against a factorization at every step.
 
 use activenem_schemas::scenario::Scenario;
-use activenem_sim::simulation::{Ending, MemoryWriter, SimError, Simulation};
+use activenem_sim::simulation::{Ending, MemoryWriter, Schedule, SimError, Simulation};
 use std::path::PathBuf;
 
 fn scenarios() -> PathBuf {
@@ -28,10 +28,43 @@ fn coarse(sets: &[&str]) -> Scenario {
 
 fn run(s: Scenario) -> (MemoryWriter, Ending) {
     let mut sim = Simulation::new(s).unwrap();
-    let mem = MemoryWriter::default();
+    let mem = MemoryWriter::new(Schedule::of(&sim.scenario));
     sim.add_writer(Box::new(mem.clone()));
     let ending = sim.run(|_| {}).unwrap();
     (mem, ending)
+}
+
+/// Each writer gets the records its own schedule asks for: a writer with
+/// frames every other output interval and no object states gets every
+/// second frame of one on the run config's schedule, the same bytes, and
+/// both get the final checkpoint.
+#[test]
+fn writers_keep_their_own_schedules() {
+    let mut sim = Simulation::new(coarse(&[])).unwrap();
+    let all = MemoryWriter::new(Schedule::of(&sim.scenario));
+    let run_schedule = all.schedule;
+    let sparse = MemoryWriter::new(Schedule {
+        frame_every: 2 * run_schedule.frame_every,
+        object_every: u64::MAX,
+        checkpoint_every: u64::MAX,
+    });
+    sim.add_writer(Box::new(all.clone()));
+    sim.add_writer(Box::new(sparse.clone()));
+    sim.run(|_| {}).unwrap();
+    let (a, b) = (all.store.lock().unwrap(), sparse.store.lock().unwrap());
+    assert_eq!(a.frames.len(), 5, "t = 0, 0.25, ..., 1");
+    let every_other: Vec<_> = a.frames.iter().step_by(2).cloned().collect();
+    assert_eq!(b.frames, every_other);
+    assert_eq!(b.frames.len(), 3);
+    // step 0 is a multiple of every interval: the sparse writer's only
+    // object state; the run's writer has one every step (object_every 1)
+    assert_eq!(b.objects.len(), 1);
+    assert_eq!(a.objects.len(), 21);
+    // checkpoints: step 0 (a multiple of every interval) and the end
+    assert_eq!(b.checkpoints.len(), 2);
+    assert_eq!(b.checkpoints[0], a.checkpoints[0]);
+    assert_eq!(b.checkpoints[1], *a.checkpoints.last().unwrap());
+    assert!(a.finished && b.finished);
 }
 
 /// Everything recorded but the wall time per step is bit-identical.
@@ -68,7 +101,7 @@ fn restart_from_a_checkpoint_is_bit_for_bit() {
     assert_eq!(ck.step, 20);
     let mut sim = Simulation::new(coarse(&["run.t_end=2"])).unwrap();
     sim.restore(&ck).unwrap();
-    let rest = MemoryWriter::default();
+    let rest = MemoryWriter::new(Schedule::of(&sim.scenario));
     sim.add_writer(Box::new(rest.clone()));
     sim.run(|_| {}).unwrap();
     let (whole, rest) = (
@@ -95,30 +128,96 @@ fn restart_from_a_checkpoint_is_bit_for_bit() {
     assert!(matches!(other.restore(&ck), Err(SimError::Checkpoint(_))));
 }
 
-#[test]
-fn every_smoke_scenario_runs_to_completion() {
-    let mut names = Vec::new();
-    for e in std::fs::read_dir(scenarios()).unwrap() {
-        let p = e.unwrap().path();
+/// The stored reference observables of the smoke scenes.
+fn smoke_reference_path() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../data/reference/smoke.json")
+}
+
+/// Every smoke scene (`data/scenarios/*_smoke.toml`) run to its end, with
+/// its observables at the end: the object centre and velocity, and the
+/// smallest and largest lam1 over the nodes.
+fn smoke_observables() -> Vec<(String, [f64; 6])> {
+    let mut out = Vec::new();
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(scenarios())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.file_stem().unwrap().to_str().unwrap().ends_with("_smoke"))
+        .collect();
+    paths.sort();
+    for p in paths {
         let name = p.file_stem().unwrap().to_str().unwrap().to_string();
-        if name.ends_with("_smoke") {
-            let s = Scenario::from_file(&p, &[]).unwrap();
-            let t_end = s.run.t_end;
-            let (mem, ending) = run(s);
-            assert_eq!(ending, Ending::EndTime, "{name}");
-            let rec = mem.store.lock().unwrap();
-            let last = rec.frames.last().unwrap();
-            assert!((last.t - t_end).abs() < 1e-9, "{name}: ended at {}", last.t);
+        let s = Scenario::from_file(&p, &[]).unwrap();
+        let t_end = s.run.t_end;
+        let (mem, ending) = run(s);
+        assert_eq!(ending, Ending::EndTime, "{name}");
+        let rec = mem.store.lock().unwrap();
+        let last = rec.frames.last().unwrap();
+        assert!((last.t - t_end).abs() < 1e-9, "{name}: ended at {}", last.t);
+        assert!(
+            rec.diagnostics
+                .iter()
+                .all(|d| d.lam1_min >= 0.0 && d.lam1_max <= 0.5),
+            "{name}"
+        );
+        let o = rec.objects.last().unwrap();
+        let d = rec.diagnostics.last().unwrap();
+        out.push((name, [o.x_o, o.y_o, o.u_x, o.u_y, d.lam1_min, d.lam1_max]));
+    }
+    out
+}
+
+const SMOKE_KEYS: [&str; 6] = ["x_o", "y_o", "u_x", "u_y", "lam1_min", "lam1_max"];
+
+/// Every smoke scene runs to its end with D physical, and its observables
+/// match the stored ones (`data/reference/smoke.json`: this code's own
+/// results, a regression reference, not a physical one; written by the
+/// ignored test `bless_smoke_references` when a change of the numerics is
+/// meant, and the change said in its commit) to 1e-8 relative, far above
+/// round-off and far below any change of scheme, tolerance or resolution.
+#[test]
+fn every_smoke_scenario_runs_and_matches_its_stored_observables() {
+    let text = std::fs::read_to_string(smoke_reference_path()).unwrap();
+    let refs: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let got = smoke_observables();
+    assert!(got.len() >= 12, "{} smoke scenes", got.len());
+    for (name, values) in &got {
+        let want = &refs["scenes"][name];
+        assert!(want.is_object(), "{name}: no stored reference");
+        for (key, v) in SMOKE_KEYS.iter().zip(values) {
+            let w = want[key].as_f64().unwrap();
+            let tol = 1e-8 * w.abs().max(1e-6);
             assert!(
-                rec.diagnostics
-                    .iter()
-                    .all(|d| d.lam1_min >= 0.0 && d.lam1_max <= 0.5),
-                "{name}"
+                (v - w).abs() <= tol,
+                "{name}.{key}: {v:e} against the stored {w:e}"
             );
-            names.push(name);
         }
     }
-    assert!(names.len() >= 12, "{names:?}");
+}
+
+/// Writes `data/reference/smoke.json` from this build (run with
+/// `cargo test --release -p activenem-sim --test integration -- --ignored bless_smoke_references`).
+#[test]
+#[ignore]
+fn bless_smoke_references() {
+    let mut scenes = serde_json::Map::new();
+    for (name, values) in smoke_observables() {
+        let m: serde_json::Map<String, serde_json::Value> = SMOKE_KEYS
+            .iter()
+            .zip(values)
+            .map(|(k, v)| (k.to_string(), serde_json::json!(v)))
+            .collect();
+        scenes.insert(name, serde_json::Value::Object(m));
+    }
+    let doc = serde_json::json!({
+        "source": "activenem's own results for the smoke scenes (data/scenarios/*_smoke.toml) at their t_end: a regression reference, written by the ignored test bless_smoke_references in sim/tests/integration/simulation.rs",
+        "observables": "x_o, y_o, u_x, u_y of the last object state; lam1_min, lam1_max of the last diagnostics",
+        "scenes": scenes,
+    });
+    let text = serde_json::to_string_pretty(&doc).unwrap() + "\n";
+    let path = smoke_reference_path();
+    let tmp = path.with_extension("json.tmp");
+    std::fs::write(&tmp, text).unwrap();
+    std::fs::rename(&tmp, &path).unwrap();
 }
 
 /// Object position at t = 1 for dt = 0.04, 0.02, 0.01, 0.005: successive
@@ -154,7 +253,7 @@ fn an_unstable_step_stops_the_run_with_a_diagnostic_and_closed_output() {
         "run.t_end=60",
     ]))
     .unwrap();
-    let mem = MemoryWriter::default();
+    let mem = MemoryWriter::new(Schedule::of(&sim.scenario));
     sim.add_writer(Box::new(mem.clone()));
     let err = sim.run(|_| {}).unwrap_err();
     let msg = err.to_string();

@@ -1,6 +1,6 @@
 //! The per-run analysis on synthetic trajectories with known answers.
 
-mod common_synth;
+use super::common_synth;
 
 use activenem_analyze::{AnalyzeParams, Outcome, RunSeries, analyze_series};
 use common_synth::*;

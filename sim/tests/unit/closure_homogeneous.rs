@@ -2,8 +2,7 @@
 //! equilibria against the test's own quadrature, and Jeffery rotation of a rod
 //! in simple shear.
 
-#[path = "closure_quadrature.rs"]
-mod quad;
+use super::closure_quadrature as quad;
 
 use activenem_sim::closure::{Bingham, BinghamParams, Closure, ClosureError, lab_frame};
 use activenem_sim::homogeneous::{self, HomogeneousParams};

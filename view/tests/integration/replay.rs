@@ -3,7 +3,7 @@
 //! points are there.
 #![cfg(feature = "rerun")]
 
-mod common;
+use super::common;
 
 use activenem_view::Run;
 use activenem_view::rrd::{FRAME, Sink, TIME, ViewOptions, inspect_rrd, replay};

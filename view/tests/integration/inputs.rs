@@ -1,6 +1,6 @@
 //! Bad inputs to a replay give errors, never a panic (no Rerun needed).
 
-mod common;
+use super::common;
 
 use activenem_view::{Run, ViewError};
 

@@ -1,4 +1,4 @@
-//! Long validations against the paper's numbers (MODEL.md, "What the paper
+//! Long validations against the paper's numbers (docs/model.md, "What the paper
 //! reports"). Not in the default run:
 //!
 //! ```text
@@ -6,7 +6,7 @@
 //! ```
 
 use activenem_schemas::scenario::Scenario;
-use activenem_sim::simulation::{Ending, MemoryWriter, Simulation};
+use activenem_sim::simulation::{Ending, MemoryWriter, Schedule, Simulation};
 use std::path::PathBuf;
 
 /// The paper's fixed point: alpha = 5, zeta = 0.7, d_T = 0.01, radial
@@ -15,13 +15,11 @@ use std::path::PathBuf;
 /// dt = 0.1, t_end = 1500; dt = 0.02 gives the same r_eq to 2e-9).
 ///
 /// Checks: the bulk orders to lam1 in [0.016, 0.026] (by t = 20 here; the
-/// paper says t = 2, MODEL.md explains why ~10 is expected), the object
+/// paper says t = 2, docs/model.md explains why ~10 is expected), the object
 /// overshoots to r_o ~ 0.92 and settles at r_eq = 0.855 +- 0.005 with m_o = +1.
 ///
 /// Run time: 24 s on the 2-core development machine (15,000 steps,
-/// 2026-12-15, session 5; 52 s in session 4, 85 s before the batched
-/// matrix-free operators, 18 minutes at dt = 0.02 before the supernodal
-/// factorization).
+/// 2026-12-15).
 #[test]
 #[ignore]
 fn the_fixed_point_of_the_paper() {
@@ -29,7 +27,7 @@ fn the_fixed_point_of_the_paper() {
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../data/scenarios/circle_fixed_point.toml");
     let scenario = Scenario::from_file(&path, &[]).unwrap();
     let mut sim = Simulation::new(scenario).unwrap();
-    let mem = MemoryWriter::default();
+    let mem = MemoryWriter::new(Schedule::of(&sim.scenario));
     sim.add_writer(Box::new(mem.clone()));
     assert_eq!(sim.run(|_| {}).unwrap(), Ending::EndTime);
     let rec = mem.store.lock().unwrap();
@@ -79,7 +77,7 @@ fn held_force(file: &str, t_end: f64) -> Vec<(f64, f64)> {
     let sets = vec![format!("run.t_end={t_end}")];
     let scenario = Scenario::from_file(&path, &sets).unwrap();
     let mut sim = Simulation::new(scenario).unwrap();
-    let mem = MemoryWriter::default();
+    let mem = MemoryWriter::new(Schedule::of(&sim.scenario));
     sim.add_writer(Box::new(mem.clone()));
     assert_eq!(sim.run(|_| {}).unwrap(), Ending::EndTime);
     let rec = mem.store.lock().unwrap();
@@ -117,8 +115,7 @@ fn window_stats(f: &[(f64, f64)], t0: f64, t1: f64) -> (f64, f64) {
 /// throughout; max lam1 0.098 at the end.
 ///
 /// Run time: about a minute (75,000 steps; this and the r_o = 0.86 test
-/// together took 88 s on the 2-core machine, 2026-12-15, session 5; 365 s
-/// in session 4, 834 s before the batched matrix-free operators).
+/// together took 88 s on the 2-core machine, 2026-12-15).
 #[test]
 #[ignore]
 fn held_at_0_85_the_radial_state_is_steady() {

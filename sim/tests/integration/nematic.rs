@@ -134,8 +134,8 @@ fn centred_radial_start_keeps_the_object_at_the_centre() {
 /// approach starts), the forces balance and lam1 stays physical. The
 /// balance holds to the Stokes solve's tolerance: the time stepper's GMRES
 /// stops at the relative residual 1e-8 (`Reuse::default`), and the net
-/// force reaches 7.2e-9 of the active scale here (1e-10 before session 5's
-/// looser tolerance; a direct solve balances to round-off, test
+/// force reaches 7.2e-9 of the active scale here (1e-10 with GMRES to
+/// 1e-10; a direct solve balances to round-off, test
 /// `free_object_force_and_torque_vanish`).
 #[test]
 fn off_centre_radial_start_moves_the_free_object() {

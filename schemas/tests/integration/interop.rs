@@ -12,7 +12,7 @@ use std::path::Path;
 use std::process::Command;
 
 fn python_reads(mcap: &Path, tables: &[&Path]) -> serde_json::Value {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("python/read_back.py");
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/integration/read_back.py");
     let out = Command::new("python3")
         .arg(script)
         .arg(mcap)

@@ -2,7 +2,7 @@
 //! `write_table`, analysed with `analyze_runs`; and clear errors for
 //! missing, empty, truncated and mismatched tables.
 
-mod common_synth;
+use super::common_synth;
 
 use activenem_analyze::{AnalyzeError, AnalyzeParams, RunSeries, analyze_runs};
 use activenem_schemas::scenario::Scenario;

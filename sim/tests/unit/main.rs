@@ -1,0 +1,11 @@
+//! Unit tests of the solver's pieces, each alone: the closure and its
+//! alternatives, the homogeneous dynamics, the container geometry, the mesh,
+//! the SBDF2 scheme on ODEs with exact solutions.
+
+mod closure_alternatives;
+mod closure_bingham;
+mod closure_homogeneous;
+mod closure_quadrature;
+mod geometry;
+mod mesh;
+mod sbdf2;

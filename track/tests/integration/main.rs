@@ -1,0 +1,7 @@
+//! Integration tests of the tracker: detection on synthetic fields, sequences,
+//! inputs, rate and determinism.
+
+mod detection;
+mod inputs;
+mod rate_and_determinism;
+mod sequences;
