@@ -41,7 +41,7 @@ pub fn view(
 ) -> anyhow::Result<ExitCode> {
     eprintln!(
         "activenem view: Rerun replay has not been built into this binary; \
-         rebuild with `cargo build --release --features rerun` (adds about 8 minutes cold)"
+         rebuild with `cargo build --release --features rerun` (the first such build takes tens of minutes: docs/performance.md)"
     );
     Ok(ExitCode::from(super::NOT_BUILT))
 }

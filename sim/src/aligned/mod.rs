@@ -1,4 +1,4 @@
-//! The sharply aligned model (MODEL.md, "Sharply aligned model"): a perfectly
+//! The sharply aligned model (docs/model.md, "Sharply aligned model"): a perfectly
 //! aligned, defect-free director around a held-fixed circular object in a
 //! circular container, the Stokes flow it drives, and the wall-ward force on
 //! the object against its offset.
@@ -21,7 +21,7 @@
 //!
 //! sends the object circle to `|w| = a` and the container to a concentric
 //! circle `|w| = const > a` (the object goes to the *inner* circle, as
-//! MODEL.md requires); at `r_o = 0` it is the identity. The radial
+//! docs/model.md requires); at `r_o = 0` it is the identity. The radial
 //! `m_o = +1` state is `theta = arg w + arg e` (the angle of `w` measured in
 //! the physical plane), the circumferential one adds `pi / 2`. Since
 //! `log w = log|w| + i arg w` is analytic, `theta` is harmonic, and its
