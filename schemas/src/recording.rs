@@ -568,7 +568,20 @@ fn first_implausible_record(bytes: &[u8]) -> Option<(usize, String)> {
         let op = bytes[pos];
         let len = u64_at(pos + 1)?;
         let body = pos + 9;
-        let end = body.checked_add(usize::try_from(len).ok()?)?;
+        // Checked against the bytes that remain: a length past the end of
+        // the file (a cut last record, or a corrupt one such as u64::MAX)
+        // never reaches the MCAP reader, which trusts it.
+        let remaining = bytes.len() - body;
+        let Some(end) = usize::try_from(len)
+            .ok()
+            .filter(|&l| l <= remaining)
+            .map(|l| body + l)
+        else {
+            return Some((
+                pos,
+                format!("a record declares {len} bytes where {remaining} remain"),
+            ));
+        };
         if op == CHUNK
             && end <= bytes.len()
             && let Err(why) = check_chunk(&bytes[body..end], MAX_UNCOMPRESSED)

@@ -1,7 +1,6 @@
 //! `activenem run`: every stage on one scenario, into one run folder.
 
 use super::{ScenarioArgs, sim};
-use anyhow::bail;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -31,13 +30,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         .output
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
-    let mcap_path = dir.join("run.mcap");
-    if mcap_path.exists() && !args.force {
-        bail!(
-            "{} already exists; pass --force to replace it, or -o another folder",
-            mcap_path.display()
-        );
-    }
+    sim::refuse_to_replace(&dir, args.force)?;
     let d = &scenario.discretisation;
     println!("run folder: {}", dir.display());
     println!(

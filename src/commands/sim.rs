@@ -5,7 +5,7 @@
 use super::{DEFAULT_SCENARIO, ScenarioArgs};
 use activenem_schemas::recording::Recording;
 use activenem_schemas::scenario::Scenario;
-use activenem_sim::simulation::{Ending, McapWriter, Simulation};
+use activenem_sim::simulation::{Ending, McapWriter, SimError, Simulation};
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
@@ -106,7 +106,17 @@ pub fn simulate(
         }
     });
     bar.finish_and_clear();
-    // the partial file is complete (writers are finished in every case)
+    // A write that failed (a full disk, say) may have left the partial file
+    // unreadable: it stays where it is and nothing is replaced by it.
+    if let Err(e @ SimError::Write(_)) = &result {
+        bail!(
+            "{e}; the recording so far stays in {} and {} is untouched",
+            partial.display(),
+            mcap.display()
+        );
+    }
+    // Otherwise the partial file is complete (writers are finished in every
+    // case) and replaces run.mcap.
     std::fs::rename(&partial, &mcap)
         .with_context(|| format!("moving {} to {}", partial.display(), mcap.display()))?;
     let ending = result.with_context(|| {
@@ -132,6 +142,31 @@ pub fn load_scenario(
         (None, None) => Scenario::from_toml_str(DEFAULT_SCENARIO, sets)
             .context("the embedded default scenario")?,
     })
+}
+
+/// Refuses a fresh run into `dir` that would replace its `run.mcap`, or the
+/// `run.mcap.partial` a killed run left (resumable), unless `force`.
+pub fn refuse_to_replace(dir: &Path, force: bool) -> anyhow::Result<()> {
+    if force {
+        return Ok(());
+    }
+    let mcap = dir.join("run.mcap");
+    if mcap.exists() {
+        bail!(
+            "{} already exists; pass --force to replace it, or -o another folder",
+            mcap.display()
+        );
+    }
+    let partial = dir.join("run.mcap.partial");
+    if partial.exists() {
+        bail!(
+            "{} holds a run that was killed: resume it with `activenem sim --resume {}`, \
+             pass --force to replace it, or -o another folder",
+            partial.display(),
+            partial.display()
+        );
+    }
+    Ok(())
 }
 
 /// Exit code for an ending: 0, or 130 after Ctrl-C or SIGTERM.
@@ -166,11 +201,8 @@ pub fn sim(args: SimArgs) -> anyhow::Result<ExitCode> {
             .map_or_else(|| PathBuf::from("."), Path::to_path_buf),
         (None, None) => PathBuf::from("out").join(&scenario.name),
     };
-    if dir.join("run.mcap").exists() && !args.force && resume.is_none() {
-        bail!(
-            "{} already exists; pass --force to replace it, or -o another folder",
-            dir.join("run.mcap").display()
-        );
+    if resume.is_none() {
+        refuse_to_replace(&dir, args.force)?;
     }
     let report = simulate(scenario, &dir, resume.as_ref())?;
     eprintln!("{}: {:?}", report.mcap.display(), report.ending);

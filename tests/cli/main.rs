@@ -475,6 +475,55 @@ fn a_refused_resume_leaves_the_recording_intact() {
         "the input changed"
     );
     assert!(!dir.join("run.mcap").exists());
+    // a fresh run into the folder does not replace the killed run's file
+    let o = activenem(
+        &["sim", scene.to_str().unwrap(), "-o", dir.to_str().unwrap()],
+        tmp.path(),
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--resume"), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read(&partial).unwrap(),
+        before,
+        "the partial changed"
+    );
+}
+
+/// A resume whose writes fail part way (a full disk; here the file-size
+/// limit `ulimit -f`, with SIGXFSZ ignored so a write past it fails) says
+/// so and leaves the good `run.mcap` it resumed from as it was, instead of
+/// renaming the broken partial file over it.
+#[test]
+fn a_resume_that_cannot_write_leaves_the_good_recording() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = scenarios().join("circle_fixed_point_smoke.toml");
+    let dir = tmp.path().join("run");
+    let o = activenem(
+        &["sim", scene.to_str().unwrap(), "-o", dir.to_str().unwrap()],
+        tmp.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mcap = dir.join("run.mcap");
+    let before = std::fs::read(&mcap).unwrap();
+    // 400 blocks of 512 bytes: more than the replayed history (the file
+    // above, about 150 kB), less than the run to t = 6
+    assert!(before.len() < 400 * 512, "{} bytes", before.len());
+    let o = Command::new("sh")
+        .args(["-c", "trap '' XFSZ; ulimit -f 400; exec \"$0\" \"$@\""])
+        .arg(bin())
+        .args([
+            "sim",
+            "--resume",
+            mcap.to_str().unwrap(),
+            "--set",
+            "run.t_end=6",
+        ])
+        .current_dir(tmp.path())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("untouched"), "{}", stderr(&o));
+    assert_eq!(std::fs::read(&mcap).unwrap(), before, "run.mcap changed");
 }
 
 #[test]

@@ -237,6 +237,42 @@ fn every_truncation_point_reads_or_errors_without_panic() {
     assert!(recovered > 0);
 }
 
+/// A record length that lies (u64::MAX, far past the end, one byte past
+/// it) at any top-level record, or a 17-byte file of the magic and one
+/// such header, reads or errors with the file named, never panics.
+#[test]
+fn lying_record_lengths_read_or_error_without_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.mcap");
+    write_run(&path, 6);
+    let bytes = std::fs::read(&path).unwrap();
+    // the 17-byte file of the defect report
+    let mut tiny = b"\x89MCAP0\r\n".to_vec();
+    tiny.push(0xff);
+    tiny.extend_from_slice(&u64::MAX.to_le_bytes());
+    assert_eq!(tiny.len(), 17);
+    let e = Recording::from_bytes(Path::new("tiny.mcap"), tiny).unwrap_err();
+    assert!(e.to_string().contains("tiny.mcap"), "{e}");
+    // every top-level record of a real file, its length replaced
+    let mut pos = 8;
+    let mut tried = 0;
+    while pos + 9 <= bytes.len() {
+        let len = u64::from_le_bytes(bytes[pos + 1..pos + 9].try_into().unwrap());
+        let past = (bytes.len() - pos - 9) as u64 + 1;
+        for lie in [u64::MAX, 1 << 40, past] {
+            let mut b = bytes.clone();
+            b[pos + 1..pos + 9].copy_from_slice(&lie.to_le_bytes());
+            match Recording::from_bytes(Path::new("lie.mcap"), b) {
+                Ok(rec) => assert!(!rec.warnings.is_empty(), "record at {pos}"),
+                Err(e) => assert!(e.to_string().contains("lie.mcap"), "{e}"),
+            }
+            tried += 1;
+        }
+        pos += 9 + len as usize;
+    }
+    assert!(tried >= 9, "{tried} lies tried");
+}
+
 #[test]
 fn corrupt_and_foreign_files_get_clear_errors() {
     let dir = tempfile::tempdir().unwrap();

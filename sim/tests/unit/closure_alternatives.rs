@@ -184,35 +184,3 @@ fn bench_table_and_cli_helpers() {
     }
     assert!(evaluate_one(ClosureKind::Bingham, f64::NAN, 0.0).is_err());
 }
-
-/// Prints the full speed/accuracy table: `cargo test --release -p
-/// activenem-sim --test closure_alternatives -- --ignored --nocapture`.
-#[test]
-#[ignore = "timing; run explicitly"]
-fn print_bench_table() {
-    let rows = activenem_sim::closure::bench::bench_table();
-    eprintln!(
-        "{:<16} {:>9} {:>9} {:>11} {:>7} {:>7} {:>11} {:>11}",
-        "closure",
-        "ns cold",
-        "ns warm",
-        "ns warm mid",
-        "it cold",
-        "it warm",
-        "max abs",
-        "rel small"
-    );
-    for r in rows {
-        eprintln!(
-            "{:<16} {:>9.1} {:>9.1} {:>11.1} {:>7.2} {:>7.2} {:>11.2e} {:>11.2e}",
-            r.closure,
-            r.ns_cold,
-            r.ns_warm,
-            r.ns_warm_newton,
-            r.iters_cold,
-            r.iters_warm,
-            r.max_abs_err,
-            r.max_rel_err_small
-        );
-    }
-}
