@@ -67,18 +67,29 @@ impl Resolution {
     pub const N_THETA: std::ops::RangeInclusive<usize> = 4..=1024;
     /// Elements along a ray.
     pub const N_R: std::ops::RangeInclusive<usize> = 1..=256;
+    /// Nodes of the grid, `n_theta k (n_r k + 1)`: a run takes about 20 kB
+    /// per node at k = 3 (measured peak memory of `activenem sim`: 363 MB
+    /// at 18,816 nodes, 1.5 GB at 74,496), more at higher k, so 400,000
+    /// nodes is about 8 GB; larger grids would abort on allocation.
+    pub const NODES: std::ops::RangeInclusive<usize> = 1..=400_000;
 
     /// A resolution (unchecked: see [`Resolution::validate`]).
     pub const fn new(k: usize, n_theta: usize, n_r: usize) -> Self {
         Self { k, n_theta, n_r }
     }
 
-    /// Checks every count against its range, naming the first outside.
+    /// Checks every count against its range, naming the first outside,
+    /// then the number of nodes they make.
     pub fn validate(&self) -> Result<(), ResolutionError> {
+        let nodes = self
+            .n_theta
+            .saturating_mul(self.k)
+            .saturating_mul(self.n_r.saturating_mul(self.k).saturating_add(1));
         for (name, value, allowed) in [
             ("k", self.k, Self::K),
             ("n_theta", self.n_theta, Self::N_THETA),
             ("n_r", self.n_r, Self::N_R),
+            ("nodes (n_theta k (n_r k + 1))", nodes, Self::NODES),
         ] {
             if !allowed.contains(&value) {
                 return Err(ResolutionError {
@@ -215,5 +226,12 @@ mod tests {
             Resolution::new(3, 24, 0).validate().unwrap_err().name,
             "n_r"
         );
+        // inside every count's range, but 9,443,328 nodes
+        let e = Resolution::new(6, 1024, 256).validate().unwrap_err();
+        assert_eq!(e.value, 9_443_328);
+        assert!(e.to_string().contains("nodes"), "{e}");
+        // the paper's resolution and a fine one pass
+        assert!(Resolution::new(3, 32, 4).validate().is_ok());
+        assert!(Resolution::new(3, 256, 32).validate().is_ok());
     }
 }

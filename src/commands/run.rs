@@ -30,6 +30,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         .output
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
+    let _lock = sim::FolderLock::take(&dir)?;
     sim::refuse_to_replace(&dir, args.force)?;
     let d = &scenario.discretisation;
     println!("run folder: {}", dir.display());

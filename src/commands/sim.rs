@@ -60,6 +60,15 @@ pub fn simulate(
             let ck = rec.last_checkpoint.as_ref().with_context(|| {
                 format!("{} holds no checkpoint to resume from", rec.path.display())
             })?;
+            let t_end = scenario.run.t_end;
+            if !(ck.t.is_finite() && ck.t < t_end - 1e-9 * t_end.abs().max(1.0)) {
+                bail!(
+                    "run.t_end = {t_end} is not after the checkpoint of {} at t = {}: nothing to \
+                     resume (set run.t_end beyond it with --set run.t_end=...)",
+                    rec.path.display(),
+                    ck.t
+                );
+            }
             sim.restore(ck)?;
             Some(ck)
         }
@@ -144,6 +153,62 @@ pub fn load_scenario(
     })
 }
 
+/// A run folder held by one command: `.activenem.lock` with the holder's
+/// process id, created exclusively and removed when dropped. A lock whose
+/// process is gone (killed) is taken over.
+pub struct FolderLock {
+    path: PathBuf,
+}
+
+impl FolderLock {
+    /// Takes `dir`'s lock (creating `dir`), or says which process holds it.
+    pub fn take(dir: &Path) -> anyhow::Result<Self> {
+        use std::io::Write as _;
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let path = dir.join(".activenem.lock");
+        for _ in 0..3 {
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&path)
+            {
+                Ok(mut f) => {
+                    writeln!(f, "{}", std::process::id())
+                        .with_context(|| format!("writing {}", path.display()))?;
+                    return Ok(Self { path });
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let holder = std::fs::read_to_string(&path)
+                        .ok()
+                        .and_then(|s| s.trim().parse::<u32>().ok());
+                    match holder {
+                        Some(pid) if Path::new(&format!("/proc/{pid}")).exists() => bail!(
+                            "{} is in use by activenem process {pid} (its lock {}): wait for it \
+                             to finish, or use another folder",
+                            dir.display(),
+                            path.display()
+                        ),
+                        // the holder is gone (killed): its lock is stale
+                        _ => {
+                            let _ = std::fs::remove_file(&path);
+                        }
+                    }
+                }
+                Err(e) => {
+                    return Err(e).with_context(|| format!("creating {}", path.display()));
+                }
+            }
+        }
+        bail!("could not take the lock {}", path.display())
+    }
+}
+
+impl Drop for FolderLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
 /// Refuses a fresh run into `dir` that would replace its `run.mcap`, or the
 /// `run.mcap.partial` a killed run left (resumable), unless `force`.
 pub fn refuse_to_replace(dir: &Path, force: bool) -> anyhow::Result<()> {
@@ -201,6 +266,7 @@ pub fn sim(args: SimArgs) -> anyhow::Result<ExitCode> {
             .map_or_else(|| PathBuf::from("."), Path::to_path_buf),
         (None, None) => PathBuf::from("out").join(&scenario.name),
     };
+    let _lock = FolderLock::take(&dir)?;
     if resume.is_none() {
         refuse_to_replace(&dir, args.force)?;
     }

@@ -196,7 +196,8 @@ pub fn check_resolution(k: usize, n_theta: usize, n_r: usize) -> anyhow::Result<
         let flag = match e.name {
             "n_theta" => "--n-theta",
             "n_r" => "--n-r",
-            _ => "--k",
+            "k" => "--k",
+            _ => "--k, --n-theta and --n-r make",
         };
         anyhow::anyhow!(
             "{flag} {}: allowed {}..={}",

@@ -330,6 +330,9 @@ pub fn load(path: &Path) -> anyhow::Result<Plan> {
     expand(&file, &stem, dir)
 }
 
+/// The most runs one sweep may hold (grid points times chain links).
+pub const MAX_RUNS: usize = 100_000;
+
 /// Expands a parsed sweep file (`dir` resolves a relative `base`).
 pub fn expand(file: &SweepFile, default_name: &str, dir: &Path) -> anyhow::Result<Plan> {
     let base = match (&file.base, &file.scenario) {
@@ -384,6 +387,12 @@ pub fn expand(file: &SweepFile, default_name: &str, dir: &Path) -> anyhow::Resul
                 .collect()
         }
         Combine::Cross => {
+            // the size first (saturating), so a huge grid is refused
+            // before any of it is built
+            let n = axes.iter().fold(1usize, |n, a| n.saturating_mul(a.len()));
+            if n > MAX_RUNS {
+                bail!("the sweep has {n} points (allowed: at most {MAX_RUNS})");
+            }
             let mut out: Vec<Vec<toml::Value>> = vec![vec![]];
             for a in &axes {
                 out = out
@@ -397,12 +406,6 @@ pub fn expand(file: &SweepFile, default_name: &str, dir: &Path) -> anyhow::Resul
                     })
                     .collect();
             }
-            if out.len() > 100_000 {
-                bail!(
-                    "the sweep has {} points (allowed: at most 100000)",
-                    out.len()
-                );
-            }
             out
         }
     };
@@ -413,6 +416,15 @@ pub fn expand(file: &SweepFile, default_name: &str, dir: &Path) -> anyhow::Resul
                 bail!("chain {}: the key is also an axis", c.key);
             }
             let v = axis_values(&c.key, &c.values, &c.range)?;
+            let runs = grid.len().saturating_mul(v.len());
+            if runs > MAX_RUNS {
+                bail!(
+                    "chain {}: {} links for each of {} points make {runs} runs (allowed: at most {MAX_RUNS})",
+                    c.key,
+                    v.len(),
+                    grid.len()
+                );
+            }
             if let Some(d) = c.duration
                 && !(d.is_finite() && d > 0.0)
             {
@@ -526,6 +538,33 @@ mod tests {
     fn plan(text: &str) -> anyhow::Result<Plan> {
         let f: SweepFile = toml::from_str(text)?;
         expand(&f, "t", Path::new("."))
+    }
+
+    /// Two 100,000-point axes (10^10 points) and a 100,000-link chain over
+    /// two points are refused by their sizes, before anything is built
+    /// (the grid of 10^10 points aborted on allocation after 25 s).
+    #[test]
+    fn huge_grids_and_chains_are_refused_before_they_are_built() {
+        let e = plan(
+            "[[axis]]\nkey = \"physics.alpha\"\nrange = { start = 4, stop = 6, num = 100000 }\n\
+             [[axis]]\nkey = \"physics.zeta\"\nrange = { start = 0.5, stop = 1.5, num = 100000 }\n",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("10000000000 points") && e.contains("at most 100000"),
+            "{e}"
+        );
+        let e = plan(
+            "[[axis]]\nkey = \"physics.alpha\"\nvalues = [4.8, 5.0]\n\
+             [chain]\nkey = \"physics.zeta\"\nrange = { start = 0.5, stop = 1.5, num = 100000 }\n",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("200000 runs") && e.contains("at most 100000"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -343,16 +343,10 @@ fn aligned_prints_the_force_curve_r_eq_and_its_stability_and_plots_it() {
     }
 }
 
-/// SIGTERM (what `scancel` and most batch systems send) stops `sim` like
-/// Ctrl-C: a checkpoint, a closed recording, exit 130; `--resume` then
-/// continues bit for bit: every frame and object state equals those of an
-/// uninterrupted run to the same end time.
-#[test]
-fn sim_stops_on_sigterm_with_a_checkpoint_and_resumes_bit_for_bit() {
+/// Starts `sim` of `scene` into `dir` to a t_end it will not reach, and
+/// returns once it has written 100 kB of its partial recording.
+fn start_long_sim(scene: &Path, dir: &Path, cwd: &Path) -> std::process::Child {
     use std::time::{Duration, Instant};
-    let tmp = tempfile::tempdir().unwrap();
-    let scene = scenarios().join("circle_fixed_point_smoke.toml");
-    let dir = tmp.path().join("cut");
     let mut child = Command::new(bin())
         .args([
             "sim",
@@ -362,7 +356,7 @@ fn sim_stops_on_sigterm_with_a_checkpoint_and_resumes_bit_for_bit() {
             "-o",
             dir.to_str().unwrap(),
         ])
-        .current_dir(tmp.path())
+        .current_dir(cwd)
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()
@@ -380,12 +374,31 @@ fn sim_stops_on_sigterm_with_a_checkpoint_and_resumes_bit_for_bit() {
         );
         std::thread::sleep(Duration::from_millis(20));
     }
+    child
+}
+
+/// Sends SIGTERM to `child` and waits for it.
+fn sigterm(child: std::process::Child) -> Output {
     let killed = Command::new("kill")
         .args(["-TERM", &child.id().to_string()])
         .status()
         .unwrap();
     assert!(killed.success());
-    let o = child.wait_with_output().unwrap();
+    child.wait_with_output().unwrap()
+}
+
+/// SIGTERM (what `scancel` and most batch systems send) stops `sim` like
+/// Ctrl-C: a checkpoint, a closed recording, exit 130; `--resume` then
+/// continues bit for bit: every frame and object state equals those of an
+/// uninterrupted run to the same end time.
+#[test]
+fn sim_stops_on_sigterm_with_a_checkpoint_and_resumes_bit_for_bit() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = scenarios().join("circle_fixed_point_smoke.toml");
+    let dir = tmp.path().join("cut");
+    let child = start_long_sim(&scene, &dir, tmp.path());
+    let partial = dir.join("run.mcap.partial");
+    let o = sigterm(child);
     assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
     assert!(!partial.exists());
     let cut = Recording::open(&dir.join("run.mcap")).unwrap();
@@ -487,6 +500,71 @@ fn a_refused_resume_leaves_the_recording_intact() {
         before,
         "the partial changed"
     );
+    // a resume to a t_end the checkpoint has passed says so
+    let o = activenem(
+        &[
+            "sim",
+            "--resume",
+            partial.to_str().unwrap(),
+            "--set",
+            "run.t_end=1",
+        ],
+        tmp.path(),
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("nothing to resume"), "{}", stderr(&o));
+}
+
+/// Two commands into one run folder at once: the second is refused while
+/// the first holds the folder's lock, and the first still ends with a
+/// readable recording; a lock left by a killed process is taken over.
+#[test]
+fn a_run_folder_in_use_is_refused_and_a_stale_lock_taken_over() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = scenarios().join("circle_fixed_point_smoke.toml");
+    let dir = tmp.path().join("run");
+    let first = start_long_sim(&scene, &dir, tmp.path());
+    for cmd in [
+        vec![
+            "sim",
+            scene.to_str().unwrap(),
+            "-o",
+            dir.to_str().unwrap(),
+            "--force",
+        ],
+        vec![
+            "run",
+            scene.to_str().unwrap(),
+            "-o",
+            dir.to_str().unwrap(),
+            "--force",
+        ],
+    ] {
+        let o = activenem(&cmd, tmp.path());
+        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("in use by activenem process"),
+            "{}",
+            stderr(&o)
+        );
+    }
+    let o = sigterm(first);
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    Recording::open(&dir.join("run.mcap")).unwrap();
+    assert!(!dir.join(".activenem.lock").exists());
+    // a lock whose process is gone does not block the folder
+    std::fs::write(dir.join(".activenem.lock"), "4000000000\n").unwrap();
+    let o = activenem(
+        &[
+            "sim",
+            scene.to_str().unwrap(),
+            "-o",
+            dir.to_str().unwrap(),
+            "--force",
+        ],
+        tmp.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
 }
 
 /// A resume whose writes fail part way (a full disk; here the file-size

@@ -5,6 +5,9 @@ use super::{ContainerKind, Dof, Field, Geometry, Ramp, Scenario, ScenarioError};
 use activenem_ground::geometry::{Container, GeometryError};
 use activenem_ground::ogrid::Resolution;
 
+/// The most time steps one run may take.
+const MAX_STEPS: f64 = 1e8;
+
 /// Allowed ranges, as (lower, upper, lower inclusive, upper inclusive).
 struct Range {
     lo: f64,
@@ -336,6 +339,36 @@ impl Scenario {
             &Range::closed(0.0, 1e9),
         )?;
         check("run.stop.min_gap", r.stop.min_gap, &Range::positive(1.0))?;
+        // Times the run counts in steps: whole numbers of steps (a rounded
+        // one would end or write at another time than the one asked for),
+        // and a bounded number of them.
+        for (key, v) in [
+            ("run.t_end", r.t_end),
+            ("run.output_interval", r.output_interval),
+            ("run.checkpoint_interval", r.checkpoint_interval),
+        ] {
+            let n = v / d.dt;
+            if (n - n.round()).abs() > 1e-9 * n.max(1.0) || n.round() < 1.0 {
+                return Err(out_of_range(
+                    key,
+                    v,
+                    &format!(
+                        "is {n} steps of discretisation.dt = {}, not a whole number",
+                        d.dt
+                    ),
+                    "a whole multiple of discretisation.dt",
+                ));
+            }
+        }
+        let steps = r.t_end / d.dt;
+        if steps > MAX_STEPS {
+            return Err(out_of_range(
+                "run.t_end",
+                r.t_end,
+                &format!("makes {steps:.3e} steps of discretisation.dt = {}", d.dt),
+                &format!("at most {MAX_STEPS:e} steps (about 2 days at 2 ms per step)"),
+            ));
+        }
 
         let out = &self.output;
         if !out.fields.contains(&Field::D) {

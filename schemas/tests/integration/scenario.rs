@@ -312,6 +312,42 @@ fn object_must_start_strictly_inside_the_container() {
     }
 }
 
+/// Work a run cannot do, refused before it starts: more nodes than memory
+/// holds (inside every count's range), more than 1e8 steps, and times that
+/// are not whole numbers of steps (they would be rounded to another time).
+#[test]
+fn runs_too_large_or_off_the_step_grid_are_refused() {
+    rejects(
+        "",
+        &[
+            "discretisation.k=6",
+            "discretisation.n_theta=1024",
+            "discretisation.n_r=256",
+        ],
+        &["discretisation.nodes", "9443328", "1..=400000"],
+    );
+    rejects(
+        "",
+        &["discretisation.dt=1e-12"],
+        &["run.t_end", "steps", "at most 1e8"],
+    );
+    rejects(
+        "",
+        &["discretisation.dt=0.1", "run.t_end=1.05"],
+        &[
+            "run.t_end = 1.05",
+            "10.5",
+            "whole multiple of discretisation.dt",
+        ],
+    );
+    rejects(
+        "",
+        &["discretisation.dt=0.04", "run.output_interval=0.25"],
+        &["run.output_interval = 0.25", "6.25"],
+    );
+    parse("", &["discretisation.dt=0.05", "run.output_interval=0.25"]).unwrap();
+}
+
 #[test]
 fn solver_settings_are_validated_keys_with_the_measured_defaults() {
     let s = parse("", &[]).unwrap();

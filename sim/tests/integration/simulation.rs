@@ -124,7 +124,11 @@ fn restart_from_a_checkpoint_is_bit_for_bit() {
         .collect();
     assert_eq!(rest.objects, tail);
     // and a checkpoint with another dt is refused
-    let mut other = Simulation::new(coarse(&["discretisation.dt=0.04"])).unwrap();
+    let mut other = Simulation::new(coarse(&[
+        "discretisation.dt=0.025",
+        "run.checkpoint_interval=0.5",
+    ]))
+    .unwrap();
     assert!(matches!(other.restore(&ck), Err(SimError::Checkpoint(_))));
 }
 
@@ -251,6 +255,8 @@ fn an_unstable_step_stops_the_run_with_a_diagnostic_and_closed_output() {
         "discretisation.dt=3",
         "physics.zeta=8",
         "run.t_end=60",
+        "run.output_interval=3",
+        "run.checkpoint_interval=3",
     ]))
     .unwrap();
     let mem = MemoryWriter::new(Schedule::of(&sim.scenario));
