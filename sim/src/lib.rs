@@ -12,6 +12,7 @@ pub mod linalg;
 pub mod mesh;
 pub mod nematic;
 pub mod simulation;
+pub mod step;
 pub mod stokes;
 
 pub use closure::homogeneous;

@@ -38,20 +38,11 @@
 // Dense index loops are the clearest form for the element kernels.
 #![allow(clippy::needless_range_loop)]
 
-pub mod checkpoint;
 mod initial;
 mod operator;
-pub mod sbdf2;
-mod solver;
-mod stepper;
 
 pub use initial::{InitialField, director_angle, initial_d, random_modes};
-pub use operator::{DOperator, OperatorError, QuadGeometry};
-pub use solver::{DReuse, SolverParams};
-pub use stepper::{
-    DPreconditioner, FlowOutput, PreconditionerSource, State, StepError, StepParams, StepTimings,
-    Stepper, StokesMemory,
-};
+pub use operator::{DEFAULT_FACTORIZATION, DOperator, OperatorError, QuadGeometry};
 
 use crate::closure::{Closure, ClosureError, Sym2};
 use crate::fem::{GEOM_STRIDE, Tabulation};

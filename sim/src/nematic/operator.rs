@@ -2,7 +2,6 @@
 //! their SPD combination `c M + d_T K` with one symbolic Cholesky analysis
 //! per mesh topology, and the element quadrature geometry they need.
 
-use super::solver::SolverParams;
 use crate::fem::{GEOM_STRIDE, Lagrange1d, Tabulation, gauss_legendre, gemm};
 use crate::geometry::Vec2;
 use crate::linalg::{PermutedLower, dot};
@@ -113,7 +112,7 @@ pub struct OperatorError(pub String);
 impl DOperator {
     /// Analyses the pattern of `mesh` (with `nq` Gauss points per direction).
     pub fn new(mesh: &Mesh, nq: usize) -> Result<Self, OperatorError> {
-        Self::with_factorization(mesh, nq, SolverParams::default().d_factorization)
+        Self::with_factorization(mesh, nq, DEFAULT_FACTORIZATION)
     }
 
     /// As [`DOperator::new`], with the sparse Cholesky chosen by `threshold`.
@@ -497,6 +496,12 @@ const D_GROUPS: usize = 8;
 fn d_scratch_len(nb: usize, nq2: usize) -> usize {
     5 * nb * nq2
 }
+
+/// The D system's Cholesky by default: simplicial (its PCG makes three
+/// two-column triangular solves per step: 0.42 to 0.52 ms per step against
+/// 0.54 to 0.61 supernodal, `activenem bench step` at k = 3 on 24 x 4).
+pub const DEFAULT_FACTORIZATION: faer::sparse::linalg::SupernodalThreshold =
+    faer::sparse::linalg::SupernodalThreshold::FORCE_SIMPLICIAL;
 
 /// `c M + d K` applied without the matrices, batched over all elements:
 /// with `B = [V; D_xi; D_eta]` (`3 nq2 x nb`: the basis values and

@@ -8,7 +8,7 @@
 //! a temporary file), amortised over the scenario's output interval.
 
 use super::{McapWriter, SimError, Simulation, Writer, params_at};
-use crate::nematic::{StepError, StepTimings};
+use crate::step::{StepError, StepTimings};
 use activenem_schemas::proto;
 use activenem_schemas::scenario::Scenario;
 use std::time::Instant;

@@ -15,10 +15,9 @@ mod writers;
 pub use writers::{McapWriter, MemoryWriter, Recorded, Schedule, Writer, run_config};
 
 use crate::mesh::Mesh;
-use crate::nematic::checkpoint::Checkpointed;
-use crate::nematic::{
-    FlowOutput, InitialField, SolverParams, StepError, StepParams, Stepper, initial_d,
-};
+use crate::nematic::{InitialField, initial_d};
+use crate::step::checkpoint::Checkpointed;
+use crate::step::{FlowOutput, SolverParams, StepError, StepParams, Stepper};
 use crate::stokes::RigidDof;
 use activenem_schemas::proto;
 use activenem_schemas::scenario::{Dof, Field, InitialState, Scenario};
@@ -207,7 +206,7 @@ impl Simulation {
     }
 
     /// The checkpoint message of the current state: every part of the
-    /// stepper, each written by itself ([`crate::nematic::checkpoint`]).
+    /// stepper, each written by itself ([`crate::step::checkpoint`]).
     pub fn checkpoint(&self) -> proto::Checkpoint {
         let st = &self.stepper.state;
         let mut c = proto::Checkpoint {

@@ -5,6 +5,7 @@
 //! factorization is too old or GMRES needs too many iterations.
 
 use super::*;
+use crate::linalg::extrapolate;
 
 impl StokesSolver {
     /// Choose the sparse direct method (default [`LinearSolver::Ldlt`], which
@@ -227,22 +228,9 @@ impl StokesSolver {
         // `warm` until accepted. Quadratic instead of linear took GMRES
         // from 3.0 to 2.1 iterations per step (`activenem bench step`).
         match self.n_sols {
-            3.. => {
-                for (((w, &xn), &xp), &xq) in warm
-                    .iter_mut()
-                    .zip(x.iter())
-                    .zip(&self.sol_prev)
-                    .zip(&self.sol_prev2)
-                {
-                    *w = 3.0 * (xn - xp) + xq;
-                }
-            }
-            2 => {
-                for ((w, &xn), &xp) in warm.iter_mut().zip(x.iter()).zip(&self.sol_prev) {
-                    *w = 2.0 * xn - xp;
-                }
-            }
-            _ => warm.copy_from_slice(x),
+            3.. => extrapolate(warm, &[&*x, &self.sol_prev, &self.sol_prev2]),
+            2 => extrapolate(warm, &[&*x, &self.sol_prev]),
+            _ => extrapolate(warm, &[&*x]),
         }
         let ldlt = self.ldlt.as_mut().expect("LDLT");
         let batch = &mut self.batch;

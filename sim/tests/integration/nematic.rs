@@ -3,7 +3,8 @@
 use activenem_sim::closure::homogeneous::equilibrium;
 use activenem_sim::geometry::Container;
 use activenem_sim::mesh::Mesh;
-use activenem_sim::nematic::{InitialField, SolverParams, StepParams, Stepper, initial_d};
+use activenem_sim::nematic::{InitialField, initial_d};
+use activenem_sim::step::{SolverParams, StepParams, Stepper};
 use activenem_sim::stokes::{RigidDof, WallVelocity};
 
 fn stepper(

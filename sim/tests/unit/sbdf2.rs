@@ -1,7 +1,7 @@
-//! The time scheme alone (`activenem_sim::nematic::sbdf2`), on ODEs with
+//! The time scheme alone (`activenem_sim::step::sbdf2`), on ODEs with
 //! exact solutions: the stepper's scheme, so its order is the runs' order.
 
-use activenem_sim::nematic::sbdf2::{extrapolated, mass_argument, mass_coefficient, position};
+use activenem_sim::step::sbdf2::{extrapolated, mass_argument, mass_coefficient, position};
 
 /// `y' = lam y + mu y` with `lam y` implicit and `mu y` explicit, as the D
 /// equation treats diffusion and the rest; exact `y0 exp((lam + mu) t)`.

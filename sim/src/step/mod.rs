@@ -7,15 +7,20 @@
 //! then moves `D` and the object to level `n + 1`. Nothing allocates after
 //! construction.
 
-use super::sbdf2;
-use super::solver::{DReuse, SolverParams};
-use super::{
+pub mod checkpoint;
+pub mod sbdf2;
+mod solver;
+
+pub use solver::{DReuse, SolverParams};
+
+use crate::closure::{Bingham, BinghamParams, ClosureError};
+use crate::geometry::Vec2;
+use crate::linalg::extrapolate;
+use crate::mesh::Mesh;
+use crate::nematic::{
     DOperator, NematicParams, QuadFields, QuadGeometry, active_stress, closure_at_quadrature,
     lam1_range, point_rhs,
 };
-use crate::closure::{Bingham, BinghamParams, ClosureError};
-use crate::geometry::Vec2;
-use crate::mesh::Mesh;
 use crate::stokes::{Forcing, ObjectLoads, RigidDof, StokesError, StokesSolver};
 use std::time::Instant;
 
@@ -45,7 +50,7 @@ pub enum StepError {
     Stokes(#[from] StokesError),
     /// The D solve failed.
     #[error("{0}")]
-    Operator(#[from] super::operator::OperatorError),
+    Operator(#[from] crate::nematic::OperatorError),
     /// The object came closer to the wall than allowed.
     #[error(
         "the object reached the wall: gap {gap:.3e} < minimum {min_gap:.3e} at x_o = ({x:.6}, {y:.6})"
@@ -569,18 +574,9 @@ impl Stepper {
         // (2 b^(n-1) - b^(n-2)), so Halley's first step is already below its
         // tolerance at most points; a start that is not positive and finite
         // falls back to the cold guess inside the closure.
-        if self.b_older.valid {
-            for ((b, &w), &o) in self
-                .fields
-                .b
-                .iter_mut()
-                .zip(&self.state.b_warm)
-                .zip(&self.b_older.values)
-            {
-                *b = 2.0 * w - o;
-            }
-        } else {
-            self.fields.b.copy_from_slice(&self.state.b_warm);
+        match self.b_older.get() {
+            Some(older) => extrapolate(&mut self.fields.b, &[&self.state.b_warm, older]),
+            None => extrapolate(&mut self.fields.b, &[&self.state.b_warm]),
         }
         closure_at_quadrature(
             &self.closure,
@@ -770,21 +766,10 @@ impl Stepper {
             // 2 D^n - D^(n-1), or D^n). Quadratic instead of linear took
             // PCG from 2.92 to 2.34 iterations per step (`activenem bench step`).
             let st = &self.state;
-            if st.has_prev && self.d_older.valid {
-                for (((g, &a), &b), &c) in guess
-                    .iter_mut()
-                    .zip(&st.d)
-                    .zip(&st.d_prev)
-                    .zip(&self.d_older.values)
-                {
-                    *g = 3.0 * (a - b) + c;
-                }
-            } else if st.has_prev {
-                for ((g, &a), &b) in guess.iter_mut().zip(&st.d).zip(&st.d_prev) {
-                    *g = 2.0 * a - b;
-                }
-            } else {
-                guess.copy_from_slice(&st.d);
+            match (st.has_prev, self.d_older.get()) {
+                (true, Some(older)) => extrapolate(guess, &[&st.d, &st.d_prev, older]),
+                (true, None) => extrapolate(guess, &[&st.d, &st.d_prev]),
+                (false, _) => extrapolate(guess, &[&st.d]),
             }
             let done = self.op.solve_two_pcg(
                 &self.geom_next,

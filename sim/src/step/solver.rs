@@ -60,12 +60,12 @@ impl From<&SolverSettings> for SolverParams {
         // Halley converges in 2 closure evaluations warm-started where
         // Newton needs 3 (closure module docs). Supernodal LDL^T for Stokes
         // (faer's heuristic picks the simplicial one, measured 4x slower at
-        // k = 3 on 24 x 4), simplicial Cholesky for D (0.42 to 0.52 ms per
-        // step against 0.54 to 0.61 supernodal): `activenem bench step`.
+        // k = 3 on 24 x 4), simplicial Cholesky for D
+        // (`nematic::DEFAULT_FACTORIZATION`): `activenem bench step`.
         let (stokes_factorization, d_factorization) = match s.factorization {
             Factorization::Default => (
                 SupernodalThreshold::FORCE_SUPERNODAL,
-                SupernodalThreshold::FORCE_SIMPLICIAL,
+                crate::nematic::DEFAULT_FACTORIZATION,
             ),
             Factorization::Supernodal => (
                 SupernodalThreshold::FORCE_SUPERNODAL,
