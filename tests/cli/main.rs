@@ -452,6 +452,18 @@ fn sim_stops_on_sigterm_with_a_checkpoint_and_resumes_bit_for_bit() {
 
 /// A negative `--ro` reaches the range check (a clear error naming the flag
 /// and the range) rather than clap's "unexpected argument".
+/// The smoke scene simulated into `cwd/run`: the scene file and the folder.
+fn smoke_run(cwd: &Path) -> (std::path::PathBuf, std::path::PathBuf) {
+    let scene = scenarios().join("circle_fixed_point_smoke.toml");
+    let dir = cwd.join("run");
+    let o = activenem(
+        &["sim", scene.to_str().unwrap(), "-o", dir.to_str().unwrap()],
+        cwd,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    (scene, dir)
+}
+
 /// A resume the checkpoint refuses (another dt) leaves its input as it
 /// was, even when the input is the run folder's own `run.mcap.partial`
 /// (what kill -9 leaves): the partial file is created only after the
@@ -459,13 +471,7 @@ fn sim_stops_on_sigterm_with_a_checkpoint_and_resumes_bit_for_bit() {
 #[test]
 fn a_refused_resume_leaves_the_recording_intact() {
     let tmp = tempfile::tempdir().unwrap();
-    let scene = scenarios().join("circle_fixed_point_smoke.toml");
-    let dir = tmp.path().join("run");
-    let o = activenem(
-        &["sim", scene.to_str().unwrap(), "-o", dir.to_str().unwrap()],
-        tmp.path(),
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+    let (scene, dir) = smoke_run(tmp.path());
     // a complete recording stands in for the partial file of a killed run
     let partial = dir.join("run.mcap.partial");
     std::fs::rename(dir.join("run.mcap"), &partial).unwrap();
@@ -574,13 +580,7 @@ fn a_run_folder_in_use_is_refused_and_a_stale_lock_taken_over() {
 #[test]
 fn a_resume_that_cannot_write_leaves_the_good_recording() {
     let tmp = tempfile::tempdir().unwrap();
-    let scene = scenarios().join("circle_fixed_point_smoke.toml");
-    let dir = tmp.path().join("run");
-    let o = activenem(
-        &["sim", scene.to_str().unwrap(), "-o", dir.to_str().unwrap()],
-        tmp.path(),
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+    let (_, dir) = smoke_run(tmp.path());
     let mcap = dir.join("run.mcap");
     let before = std::fs::read(&mcap).unwrap();
     // 400 blocks of 512 bytes: more than the replayed history (the file
