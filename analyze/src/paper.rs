@@ -37,10 +37,17 @@ fn close(a: f64, b: f64) -> bool {
 /// radius 2 with an object of radius 1, its physics, the radial start at
 /// `x_o = (-0.3, 0)` with `lam1 = 0.499`, the object free).
 pub fn is_paper_fixed_point(scenario: &Scenario) -> bool {
-    let Ok(paper) = serde_json::from_str::<serde_json::Value>(PAPER_JSON) else {
-        return false;
-    };
-    let p = |k: &str| number(&paper, &["fixed_point", "params", k]);
+    paper().is_some_and(|p| same_experiment(&p, scenario))
+}
+
+/// The stored reference values (`None` only if the embedded file were not
+/// JSON, which the tests rule out).
+fn paper() -> Option<serde_json::Value> {
+    serde_json::from_str(PAPER_JSON).ok()
+}
+
+fn same_experiment(paper: &serde_json::Value, scenario: &Scenario) -> bool {
+    let p = |k: &str| number(paper, &["fixed_point", "params", k]);
     let g = &scenario.geometry;
     let ph = &scenario.physics;
     let x0 = paper["fixed_point"]["params"]["x_o0"].as_array();
@@ -72,10 +79,7 @@ pub fn fixed_point_headlines(
     series: &RunSeries,
     analysis: &RunAnalysis,
 ) -> Vec<Headline> {
-    if !is_paper_fixed_point(scenario) {
-        return Vec::new();
-    }
-    let Ok(paper) = serde_json::from_str::<serde_json::Value>(PAPER_JSON) else {
+    let Some(paper) = paper().filter(|p| same_experiment(p, scenario)) else {
         return Vec::new();
     };
     let fixed = analysis.label == Outcome::FixedPoint;

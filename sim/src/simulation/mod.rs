@@ -115,22 +115,6 @@ pub fn mesh_of(s: &Scenario) -> Result<Mesh, SimError> {
     .map_err(|e| SimError::Setup(e.to_string()))
 }
 
-fn frame_every(s: &Schedule) -> u64 {
-    s.frame_every
-}
-
-fn object_every(s: &Schedule) -> u64 {
-    s.object_every
-}
-
-fn checkpoint_every(s: &Schedule) -> u64 {
-    s.checkpoint_every
-}
-
-fn every_step(_: &Schedule) -> u64 {
-    1
-}
-
 /// The physical parameters at time `t` (ramps applied).
 pub fn params_at(s: &Scenario, t: f64) -> StepParams {
     let at = s.physics.at(t);
@@ -287,16 +271,19 @@ impl Simulation {
         }
     }
 
-    /// Calls `f` on every writer whose schedule (`every` of it) is due at
-    /// `step`.
+    /// Whether any writer's schedule is `due`.
+    fn any_due(&self, due: impl Fn(&Schedule) -> bool) -> bool {
+        self.writers.iter().any(|w| due(&w.schedule()))
+    }
+
+    /// Calls `f` on every writer whose schedule is `due`.
     fn each_due(
         &mut self,
-        every: fn(&Schedule) -> u64,
-        step: u64,
+        due: impl Fn(&Schedule) -> bool,
         mut f: impl FnMut(&mut dyn Writer) -> Result<(), String>,
     ) -> Result<(), SimError> {
         for w in &mut self.writers {
-            if step.is_multiple_of(every(&w.schedule())) {
+            if due(&w.schedule()) {
                 f(w.as_mut()).map_err(SimError::Write)?;
             }
         }
@@ -341,10 +328,8 @@ impl Simulation {
                 .stepper
                 .solve_flow(&p)
                 .map_err(|error| SimError::Step { t, step, error })?;
-            let due = |every: fn(&Schedule) -> u64, w: &dyn Writer| {
-                step.is_multiple_of(every(&w.schedule()))
-            };
-            if self.writers.iter().any(|w| due(frame_every, w.as_ref())) {
+            let frames = |s: &Schedule| step.is_multiple_of(s.frame_every);
+            if self.any_due(frames) {
                 let frame = self.frame();
                 let wall_now = start.elapsed().as_secs_f64();
                 let diag = proto::Diagnostics {
@@ -364,12 +349,13 @@ impl Simulation {
                 };
                 last_wall = wall_now;
                 last_frame_step = step;
-                self.each_due(frame_every, step, |w| w.frame(&frame))?;
-                self.each_due(frame_every, step, |w| w.diagnostics(&diag))?;
+                self.each_due(frames, |w| w.frame(&frame))?;
+                self.each_due(frames, |w| w.diagnostics(&diag))?;
             }
-            if self.writers.iter().any(|w| due(object_every, w.as_ref())) {
+            let objects = |s: &Schedule| step.is_multiple_of(s.object_every);
+            if self.any_due(objects) {
                 let o = self.object_state(&flow);
-                self.each_due(object_every, step, |w| w.object(&o))?;
+                self.each_due(objects, |w| w.object(&o))?;
             }
             let interrupted = self.interrupt.load(Ordering::Relaxed);
             let at_end = step >= self.end_step;
@@ -394,16 +380,12 @@ impl Simulation {
             } else {
                 None
             };
+            // a run's last step always gets a checkpoint
             let last = ending.is_some();
-            if last
-                || self
-                    .writers
-                    .iter()
-                    .any(|w| due(checkpoint_every, w.as_ref()))
-            {
+            let checkpoints = |s: &Schedule| last || step.is_multiple_of(s.checkpoint_every);
+            if self.any_due(checkpoints) {
                 let c = self.checkpoint();
-                let every: fn(&Schedule) -> u64 = if last { every_step } else { checkpoint_every };
-                self.each_due(every, step, |w| w.checkpoint(&c))?;
+                self.each_due(checkpoints, |w| w.checkpoint(&c))?;
             }
             if let Some(e) = ending {
                 return Ok(e);
