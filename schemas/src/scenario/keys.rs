@@ -38,7 +38,15 @@ const SECTIONS: &[(&str, &[&str])] = &[
     ("initial", &["state", "lam1", "angle", "seed", "noise"]),
     (
         "discretisation",
-        &["k", "n_theta", "n_r", "grading", "dt", "solver"],
+        &[
+            "k",
+            "n_theta",
+            "n_r",
+            "grading",
+            "ray_clustering",
+            "dt",
+            "solver",
+        ],
     ),
     (
         "discretisation.solver",
@@ -53,6 +61,8 @@ const SECTIONS: &[(&str, &[&str])] = &[
             "d_max_age",
             "d_max_iterations",
             "factorization",
+            "dips",
+            "node_dip_limit",
         ],
     ),
     (

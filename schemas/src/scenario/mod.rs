@@ -409,6 +409,11 @@ pub struct Discretisation {
     /// Ratio of the largest to the smallest element along a ray (1 = uniform;
     /// elements cluster symmetrically toward both walls).
     pub grading: f64,
+    /// Ray clustering toward the far side of an off-centre object (circle
+    /// and ellipse; 0 = rays at uniform angles): the far side gets
+    /// `(1 + beta) / (1 - beta)` times the near side's ray density,
+    /// `beta = ray_clustering |x_o| / (container extent - object radius)`.
+    pub ray_clustering: f64,
     /// Time step.
     pub dt: f64,
     /// `[discretisation.solver]`: how the discrete equations are solved.
@@ -422,6 +427,7 @@ impl Default for Discretisation {
             n_theta: 24,
             n_r: 4,
             grading: 2.0,
+            ray_clustering: 0.0,
             dt: 0.02,
             solver: SolverSettings::default(),
         }
@@ -482,6 +488,26 @@ pub struct SolverSettings {
     pub d_max_iterations: u32,
     /// The sparse direct factorizations.
     pub factorization: Factorization,
+    /// What the closure does where the interpolated D dips below lam1 = 0
+    /// between physical nodes.
+    pub dips: DipTreatment,
+    /// The largest lam1 deficit at a node that a step projects back onto
+    /// the physical set (lam1 = 0, the same director); a node further
+    /// below stops the run. 0: every negative node stops the run.
+    pub node_dip_limit: f64,
+}
+
+/// What the closure does at a quadrature point where the interpolated D
+/// has lam1 < 0 although every node of its element is physical (an
+/// interpolant's dip, not a loss of positivity: that is the nodal guard's).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DipTreatment {
+    /// Evaluate the closure at the nearest physical D (lam1 = 0, same
+    /// director).
+    Project,
+    /// Stop the run with the point's position.
+    Stop,
 }
 
 impl Default for SolverSettings {
@@ -497,6 +523,8 @@ impl Default for SolverSettings {
             d_max_age: 200,
             d_max_iterations: 10,
             factorization: Factorization::Default,
+            dips: DipTreatment::Project,
+            node_dip_limit: 0.0,
         }
     }
 }

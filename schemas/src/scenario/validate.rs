@@ -280,11 +280,29 @@ impl Scenario {
             d.grading,
             &Range::closed(1.0, 100.0),
         )?;
+        check(
+            "discretisation.ray_clustering",
+            d.ray_clustering,
+            &Range::closed(0.0, 0.9),
+        )?;
+        if d.ray_clustering > 0.0 && matches!(shape, Container::RoundedSquare { .. }) {
+            return Err(out_of_range(
+                "discretisation.ray_clustering",
+                d.ray_clustering,
+                "has no meaning for the rounded square, whose rays follow its side-arc junctions",
+                "0 for container = \"rounded_square\"",
+            ));
+        }
         check("discretisation.dt", d.dt, &Range::positive(10.0))?;
         let sv = &d.solver;
         let tol = Range::closed(1e-14, 1e-3);
         check("discretisation.solver.stokes_tol", sv.stokes_tol, &tol)?;
         check("discretisation.solver.d_tol", sv.d_tol, &tol)?;
+        check(
+            "discretisation.solver.node_dip_limit",
+            sv.node_dip_limit,
+            &Range::closed(0.0, 0.05),
+        )?;
         int_check(
             "discretisation.solver.stokes_max_age",
             sv.stokes_max_age,

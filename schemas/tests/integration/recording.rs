@@ -67,6 +67,10 @@ fn diagnostics(i: u64) -> proto::Diagnostics {
         stokes_residual: 1e-13,
         wall_seconds_per_step: 0.002,
         gap: 0.145,
+        lam1_min_quadrature: -3e-5,
+        projected_points: 12,
+        projected_nodes: 3,
+        lam1_min_projected: -2e-5,
     }
 }
 

@@ -246,6 +246,27 @@ fn element_order_outside_2_to_7_is_rejected() {
         &[],
         &["discretisation.grading = 0.5", "[1, 100]"],
     );
+    rejects(
+        "[discretisation]\nray_clustering = 0.95\n",
+        &[],
+        &["discretisation.ray_clustering = 0.95", "[0, 0.9]"],
+    );
+    rejects(
+        "[geometry]\ncontainer = \"rounded_square\"\nhalf_side = 1.9\ncorner_radius = 0.2\nobject_centre = [0.3, 0.0]\n[discretisation]\nray_clustering = 0.5\n",
+        &[],
+        &["discretisation.ray_clustering = 0.5", "rounded square"],
+    );
+    parse("[discretisation]\nray_clustering = 0.9\n", &[]).unwrap();
+    rejects(
+        "[discretisation.solver]\nnode_dip_limit = 0.2\n",
+        &[],
+        &["discretisation.solver.node_dip_limit = 0.2", "[0, 0.05]"],
+    );
+    rejects(
+        "[discretisation.solver]\ndips = \"maybe\"\n",
+        &[],
+        &["discretisation.solver.dips", "maybe"],
+    );
 }
 
 #[test]

@@ -65,7 +65,29 @@ pub enum RayLayout {
         /// First angular element of each segment, then `N_theta`.
         first: Vec<usize>,
     },
+    /// Rays clustered toward the far side of an off-centre object, where
+    /// the gap and the flow are largest: the ray of uniform angle `theta`
+    /// points at lab angle
+    /// `phi = theta + (c / l) (x_o sin theta - y_o cos theta)`,
+    /// so `d phi / d theta = 1 + (c / l) |x_o| cos(theta - theta_o)` with
+    /// `theta_o` the object's direction from the container centre: rays
+    /// are `(1 + beta) / (1 - beta)` times denser on the far side than on
+    /// the near side, `beta = c |x_o| / l`, and uniform with the object at
+    /// the centre. `l` is the container's largest extent less the object
+    /// radius, an upper bound on `|x_o|`, so `beta <= c < 1` and the map is
+    /// monotone. The angles move with `x_o` (linearly), and the mesh
+    /// velocity has the matching tangential part.
+    Clustered {
+        /// Clustering strength `c` in `(0, 0.9]`.
+        strength: f64,
+        /// `l`: the bound on `|x_o|` the strength is scaled by.
+        reach: f64,
+    },
 }
+
+/// Largest ray clustering [`Mesh::with_ray_clustering`] accepts: rays at most
+/// 19 times denser on the far side than on the near side.
+pub const MAX_RAY_CLUSTERING: f64 = 0.9;
 
 /// The structured O-grid.
 #[derive(Debug, Clone)]
@@ -124,6 +146,36 @@ impl Mesh {
         })
     }
 
+    /// The same mesh with its rays clustered toward the far side of the
+    /// object with strength `c` ([`RayLayout::Clustered`]; `c = 0` leaves
+    /// the mesh as it is). Only the circle and the ellipse, whose rays keep
+    /// fixed lab angles otherwise, take it: the rounded square's rays
+    /// follow its junctions.
+    pub fn with_ray_clustering(mut self, c: f64) -> Result<Self, MeshError> {
+        if !(0.0..=MAX_RAY_CLUSTERING).contains(&c) {
+            return Err(MeshError::Invalid(format!(
+                "ray clustering = {c} is outside 0..={MAX_RAY_CLUSTERING}"
+            )));
+        }
+        if c == 0.0 {
+            return Ok(self);
+        }
+        if self.layout != RayLayout::Uniform {
+            return Err(MeshError::Invalid(format!(
+                "ray clustering = {c}: only the circle and the ellipse take it (the rounded square's rays follow its junctions)"
+            )));
+        }
+        let reach = self.container.max_extent() - self.radius;
+        if reach.is_nan() || reach <= 0.0 {
+            return Err(MeshError::Invalid(format!(
+                "ray clustering = {c}: the object (radius {}) does not fit the container",
+                self.radius
+            )));
+        }
+        self.layout = RayLayout::Clustered { strength: c, reach };
+        Ok(self)
+    }
+
     /// Angle and its gradient in `x_o` of segment boundary `m` (0..=9) of an
     /// aligned layout: the ray at lab angle 0, the junction rays, `2 pi`.
     fn boundary(points: &[Vec2], x_o: Vec2, m: usize) -> (f64, Vec2) {
@@ -180,14 +232,32 @@ impl Mesh {
                 };
                 ([p0, p1], [g0, g1])
             }
+            RayLayout::Clustered { .. } => {
+                let (p0, _, g0) = self.angle_at(x_o, e_theta, -1.0);
+                let (p1, _, g1) = self.angle_at(x_o, e_theta, 1.0);
+                ([p0, p1], [g0, g1])
+            }
         }
     }
 
     /// Lab angle of reference `eta` in angular element `e_theta`, `d phi /
     /// d eta`, and `d phi / d x_o`, for object centre `x_o`.
     pub fn angle_at(&self, x_o: Vec2, e_theta: usize, eta: f64) -> (f64, f64, Vec2) {
-        if self.layout == RayLayout::Uniform {
-            return (self.angle(e_theta, eta), self.dangle_deta(), [0.0; 2]);
+        match self.layout {
+            RayLayout::Uniform => {
+                return (self.angle(e_theta, eta), self.dangle_deta(), [0.0; 2]);
+            }
+            RayLayout::Clustered { strength, reach } => {
+                let theta = self.angle(e_theta, eta);
+                let f = strength / reach;
+                let (s, c) = theta.sin_cos();
+                return (
+                    theta + f * (x_o[0] * s - x_o[1] * c),
+                    (1.0 + f * (x_o[0] * c + x_o[1] * s)) * self.dangle_deta(),
+                    [f * s, -f * c],
+                );
+            }
+            RayLayout::Aligned { .. } => {}
         }
         let ([p0, p1], [g0, g1]) = self.element_edges(x_o, e_theta);
         let t = 0.5 * (eta + 1.0);

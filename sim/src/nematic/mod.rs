@@ -71,7 +71,38 @@ pub struct QuadFields {
     pub b: Vec<f64>,
     /// Newton iterations per point.
     pub iters: Vec<u32>,
+    /// `lam1` of the interpolated `D` per point, before any projection
+    /// ([`Dips`]): below 0 where the interpolant dips out of the physical
+    /// set between physical nodes.
+    pub lam1: Vec<f64>,
 }
+
+/// What [`closure_at_quadrature`] does at a quadrature point whose
+/// interpolated `D` has `lam1 < 0` (beyond the closure's 1e-13 rounding
+/// tolerance) while every node of its element is physical (`lam1 >= -1e-12`,
+/// the stepper's nodal guard): an interpolant's dip between nodes, not a
+/// loss of positivity of the discrete solution. A point of an element with
+/// an unphysical node is an error in both modes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Dips {
+    /// The closure is evaluated at the nearest physical `D`, the projection
+    /// of `D - I/2` onto the disc `|D - I/2| <= 1/2` (`lam1 = 0`, the same
+    /// director): `S` and `D.D - S:D` at the point are those of the
+    /// projected `D`; the linear terms keep the interpolated `D`. The change
+    /// is of the size of the dip, an interpolation error that vanishes
+    /// under refinement (test `dips_shrink_under_refinement`).
+    #[default]
+    Project,
+    /// The closure rejects the point ([`ClosureError::NegativeLam1`]).
+    Stop,
+}
+
+/// `lam1` below which a node is unphysical (rounding of `|D - I/2|` at
+/// `lam1 = 0` is ~1e-16).
+pub const NODE_LAM1_TOL: f64 = -1e-12;
+
+/// `lam1` below which the closure rejects a point (its rounding tolerance).
+const POINT_LAM1_TOL: f64 = -1e-13;
 
 impl QuadFields {
     /// Buffers for `n` quadrature points, warm starts at `b0`.
@@ -83,6 +114,7 @@ impl QuadFields {
             dd_minus_sd: vec![0.0; 2 * n],
             b: vec![b0; n],
             iters: vec![0; n],
+            lam1: vec![0.0; n],
         }
     }
 }
@@ -103,7 +135,10 @@ pub struct ClosureAtPoint {
 /// evaluates the closure there (warm-started from `out.b`). Parallel over
 /// elements without allocating; each point's result depends only on its own
 /// inputs, so the output is deterministic (on failure, which failing
-/// element is reported may vary). A failure says where the point is.
+/// element is reported may vary). A failure says where the point is. A
+/// point whose interpolated `lam1` dips below 0 between physical nodes is
+/// treated as `dips` says.
+#[allow(clippy::too_many_arguments)]
 pub fn closure_at_quadrature<C: Closure + Sync + ?Sized>(
     closure: &C,
     tab: &Tabulation,
@@ -111,6 +146,7 @@ pub fn closure_at_quadrature<C: Closure + Sync + ?Sized>(
     elements: &[u32],
     d11: &[f64],
     d12: &[f64],
+    dips: Dips,
     out: &mut QuadFields,
 ) -> Result<(), ClosureAtPoint> {
     use rayon::prelude::*;
@@ -123,8 +159,9 @@ pub fn closure_at_quadrature<C: Closure + Sync + ?Sized>(
         .zip(out.dd_minus_sd.par_chunks_mut(2 * nq2))
         .zip(out.b.par_chunks_mut(nq2))
         .zip(out.iters.par_chunks_mut(nq2))
+        .zip(out.lam1.par_chunks_mut(nq2))
         .enumerate()
-        .try_for_each(|(e, (((((d, gd), s), c), b), it))| {
+        .try_for_each(|(e, ((((((d, gd), s), c), b), it), lq))| {
             let conn = &elements[e * nb..(e + 1) * nb];
             let g = &geom[e * nq2 * GEOM_STRIDE..(e + 1) * nq2 * GEOM_STRIDE];
             for q in 0..nq2 {
@@ -150,8 +187,23 @@ pub fn closure_at_quadrature<C: Closure + Sync + ?Sized>(
                 gd[4 * q + 1] = gq[3] * a11 + gq[5] * b11;
                 gd[4 * q + 2] = gq[2] * a12 + gq[4] * b12;
                 gd[4 * q + 3] = gq[3] * a12 + gq[5] * b12;
+                let r = (v11 - 0.5).hypot(v12);
+                lq[q] = 0.5 - r;
+                let (mut e11, mut e12) = (v11, v12);
+                if lq[q] < POINT_LAM1_TOL
+                    && dips == Dips::Project
+                    && conn.iter().all(|&n| {
+                        let n = n as usize;
+                        0.5 - (d11[n] - 0.5).hypot(d12[n]) >= NODE_LAM1_TOL
+                    })
+                {
+                    // the nearest physical D: same director, lam1 = 0
+                    let f = 0.5 / r;
+                    e11 = 0.5 + (v11 - 0.5) * f;
+                    e12 = v12 * f;
+                }
                 let m = closure
-                    .eval(v11, v12, b[q])
+                    .eval(e11, e12, b[q])
                     .map_err(|error| ClosureAtPoint {
                         error,
                         x: gq[0],

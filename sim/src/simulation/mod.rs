@@ -112,6 +112,7 @@ pub fn mesh_of(s: &Scenario) -> Result<Mesh, SimError> {
         d.n_r as usize,
         d.grading,
     )
+    .and_then(|m| m.with_ray_clustering(d.ray_clustering))
     .map_err(|e| SimError::Setup(e.to_string()))
 }
 
@@ -320,6 +321,8 @@ impl Simulation {
         let mut steps = 0u64;
         let mut last_wall = start.elapsed().as_secs_f64();
         let mut last_frame_step = self.stepper.state.step;
+        // the worst quadrature dip and the projections since the last frame
+        let (mut dip_min, mut projected) = (f64::INFINITY, 0u64);
         loop {
             let step = self.stepper.state.step;
             let t = self.stepper.state.t;
@@ -328,10 +331,13 @@ impl Simulation {
                 .stepper
                 .solve_flow(&p)
                 .map_err(|error| SimError::Step { t, step, error })?;
+            dip_min = dip_min.min(flow.lam1_min_quadrature);
+            projected += u64::from(flow.projected_points);
             let frames = |s: &Schedule| step.is_multiple_of(s.frame_every);
             if self.any_due(frames) {
                 let frame = self.frame();
                 let wall_now = start.elapsed().as_secs_f64();
+                let np = self.stepper.take_node_projections();
                 let diag = proto::Diagnostics {
                     t,
                     step,
@@ -346,7 +352,12 @@ impl Simulation {
                         0.0
                     },
                     gap: flow.gap,
+                    lam1_min_quadrature: dip_min,
+                    projected_points: projected,
+                    projected_nodes: np.count,
+                    lam1_min_projected: if np.count > 0 { np.deepest } else { 0.0 },
                 };
+                (dip_min, projected) = (f64::INFINITY, 0);
                 last_wall = wall_now;
                 last_frame_step = step;
                 self.each_due(frames, |w| w.frame(&frame))?;

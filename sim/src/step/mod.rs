@@ -18,11 +18,50 @@ use crate::geometry::Vec2;
 use crate::linalg::extrapolate;
 use crate::mesh::Mesh;
 use crate::nematic::{
-    DOperator, NematicParams, QuadFields, QuadGeometry, active_stress, closure_at_quadrature,
-    lam1_range, point_rhs,
+    DOperator, Dips, NODE_LAM1_TOL, NematicParams, QuadFields, QuadGeometry, active_stress,
+    closure_at_quadrature, lam1_range, point_rhs,
 };
 use crate::stokes::{Forcing, ObjectLoads, RigidDof, StokesError, StokesSolver};
 use std::time::Instant;
+
+/// Nodes a step projected back onto the physical set
+/// ([`SolverParams::node_dip_limit`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NodeProjections {
+    /// Node values projected.
+    pub count: u64,
+    /// Smallest lam1 before projection (`+inf` if none).
+    pub deepest: f64,
+}
+
+impl Default for NodeProjections {
+    fn default() -> Self {
+        Self {
+            count: 0,
+            deepest: f64::INFINITY,
+        }
+    }
+}
+
+/// Projects every node with `-limit <= lam1 < -1e-12` (below the nodal
+/// guard's rounding tolerance [`NODE_LAM1_TOL`]) onto the physical set:
+/// `D - I/2` scaled to radius 1/2 (lam1 = 0, the same director). Nodes
+/// further below are left for the nodal guard. A bound-preserving step
+/// that acts only where the discrete solution leaves the set: in a resolved
+/// run it never acts (each frame's diagnostics count the projected nodes).
+pub fn project_nodes(d11: &mut [f64], d12: &mut [f64], limit: f64, stats: &mut NodeProjections) {
+    for (a, b) in d11.iter_mut().zip(d12.iter_mut()) {
+        let r = (*a - 0.5).hypot(*b);
+        let lam1 = 0.5 - r;
+        if lam1 < NODE_LAM1_TOL && lam1 >= -limit {
+            let f = 0.5 / r;
+            *a = 0.5 + (*a - 0.5) * f;
+            *b *= f;
+            stats.count += 1;
+            stats.deepest = stats.deepest.min(lam1);
+        }
+    }
+}
 
 /// Why a step failed.
 #[derive(Debug, thiserror::Error)]
@@ -66,10 +105,21 @@ pub enum StepError {
         y: f64,
     },
     /// A nodal D left the physical range.
-    #[error("lam1 = {lam1:.3e} at a node is outside [0, 1/2]: the run is unstable (reduce dt)")]
+    #[error(
+        "lam1 = {lam1:.3e} at the node (x, y) = ({x:.4}, {y:.4}), {from_object:.2e} from the object's surface and {from_wall:.2e} from the container wall, is outside [0, 1/2]: the discrete D left the physical set (a finer mesh where the node is, or a smaller dt)"
+    )]
     Unphysical {
         /// The offending lam1.
         lam1: f64,
+        /// Where the node is.
+        x: f64,
+        /// Where the node is.
+        y: f64,
+        /// Distance from the object's surface.
+        from_object: f64,
+        /// Distance from the container wall (along the ray from the
+        /// object centre).
+        from_wall: f64,
     },
     /// A state vector has the wrong length.
     #[error("state {name} has length {got}, expected {want}")]
@@ -136,6 +186,12 @@ pub struct FlowOutput {
     pub lam1_min: f64,
     /// lam1 range over the nodes.
     pub lam1_max: f64,
+    /// Smallest lam1 of the interpolated D over the quadrature points
+    /// (below 0 where it dips between physical nodes).
+    pub lam1_min_quadrature: f64,
+    /// Quadrature points whose D the closure took at its projection onto
+    /// the physical set ([`crate::nematic::Dips::Project`]).
+    pub projected_points: u32,
     /// Mean and max Newton iterations of the closure.
     pub newton_mean: f64,
     /// Max Newton iterations.
@@ -259,6 +315,11 @@ pub struct Stepper {
     flow: Option<FlowOutput>,
     dt: f64,
     min_gap: f64,
+    dips: Dips,
+    node_dip_limit: f64,
+    /// Nodes projected back onto the physical set, and the smallest lam1
+    /// before projection, since the last [`Stepper::take_node_projections`].
+    node_projections: NodeProjections,
     timings: StepTimings,
     /// What the Stokes preconditioner was factored from.
     pre: PreconditionerSource,
@@ -439,6 +500,9 @@ impl Stepper {
             flow: None,
             dt,
             min_gap,
+            dips: solver.dips,
+            node_dip_limit: solver.node_dip_limit,
+            node_projections: NodeProjections::default(),
             timings: StepTimings::default(),
             pre: PreconditionerSource {
                 s: vec![0.0; 5 * nqt],
@@ -459,6 +523,11 @@ impl Stepper {
     /// The mesh.
     pub fn mesh(&self) -> &Mesh {
         &self.mesh
+    }
+
+    /// The node projections since the last call, and resets them.
+    pub fn take_node_projections(&mut self) -> NodeProjections {
+        std::mem::take(&mut self.node_projections)
     }
 
     /// Number of nodes.
@@ -566,8 +635,29 @@ impl Stepper {
         let n = self.op.n();
         let (d11, d12) = self.state.d.split_at(n);
         let (lam1_min, lam1_max) = lam1_range(d11, d12);
-        if lam1_min.is_nan() || lam1_min < -1e-12 || !lam1_max.is_finite() {
-            return Err(StepError::Unphysical { lam1: lam1_min });
+        if lam1_min.is_nan() || lam1_min < NODE_LAM1_TOL || !lam1_max.is_finite() {
+            // the worst node (NaN first), for the message
+            let lam = |g: usize| 0.5 - (d11[g] - 0.5).hypot(d12[g]);
+            let g = (0..n)
+                .min_by(|&a, &b| {
+                    let (la, lb) = (lam(a), lam(b));
+                    lb.is_nan().cmp(&la.is_nan()).then(la.total_cmp(&lb))
+                })
+                .unwrap_or(0);
+            // (allocates, on the way out of the run only)
+            let x_o = self.state.x_o;
+            let (xs, ys) = self.mesh.node_positions(x_o);
+            let (x, y) = (xs[g], ys[g]);
+            let (dx, dy) = (x - x_o[0], y - x_o[1]);
+            let rho = dx.hypot(dy);
+            let wall = self.mesh.container.ray_distance(x_o, [dx / rho, dy / rho]);
+            return Err(StepError::Unphysical {
+                lam1: lam(g),
+                x,
+                y,
+                from_object: rho - self.mesh.radius,
+                from_wall: wall - rho,
+            });
         }
         let mut t0 = Instant::now();
         // Warm start: b extrapolated linearly from the last two levels
@@ -585,6 +675,7 @@ impl Stepper {
             &self.op.elements,
             d11,
             d12,
+            self.dips,
             &mut self.fields,
         )
         .map_err(|f| {
@@ -639,12 +730,21 @@ impl Stepper {
         self.timings.gmres_iterations += self.stokes.last_iterations() as f64;
         let [ux, uy, omega] = self.stokes.rigid_velocity();
         let iters = &self.fields.iters;
+        let lq = &self.fields.lam1;
+        let lam1_min_quadrature = lq.iter().copied().fold(f64::INFINITY, f64::min);
+        let projected_points = if self.dips == Dips::Project {
+            lq.iter().filter(|&&l| l < -1e-13).count() as u32
+        } else {
+            0
+        };
         let out = FlowOutput {
             u: [ux, uy],
             omega,
             loads: self.stokes.loads(),
             lam1_min,
             lam1_max,
+            lam1_min_quadrature,
+            projected_points,
             newton_mean: iters.iter().map(|&i| i as f64).sum::<f64>() / iters.len() as f64,
             newton_max: iters.iter().copied().max().unwrap_or(0),
             stokes_residual: self.stokes.relative_residual(),
@@ -732,6 +832,10 @@ impl Stepper {
         self.d_older.valid = st.has_prev;
         std::mem::swap(&mut st.d_prev, &mut st.d);
         st.d.copy_from_slice(&self.rhs);
+        if self.node_dip_limit > 0.0 {
+            let (d11, d12) = st.d.split_at_mut(self.op.n());
+            project_nodes(d11, d12, self.node_dip_limit, &mut self.node_projections);
+        }
         std::mem::swap(&mut st.b_prev, &mut self.b_now);
         st.x_o_prev = st.x_o;
         st.x_o = x_next;

@@ -6,8 +6,9 @@
 //! else.
 
 use crate::closure::Solver;
+use crate::nematic::Dips;
 use crate::stokes::Reuse;
-use activenem_schemas::scenario::{ClosureMethod, Factorization, SolverSettings};
+use activenem_schemas::scenario::{ClosureMethod, DipTreatment, Factorization, SolverSettings};
 use faer::sparse::linalg::SupernodalThreshold;
 
 /// Reuse of an older D factorization as the PCG preconditioner.
@@ -47,6 +48,11 @@ pub struct SolverParams {
     pub stokes_factorization: SupernodalThreshold,
     /// The D system's factorization.
     pub d_factorization: SupernodalThreshold,
+    /// What the closure does where the interpolant dips below lam1 = 0.
+    pub dips: Dips,
+    /// The largest lam1 deficit at a node a step projects back onto the
+    /// physical set (0: none).
+    pub node_dip_limit: f64,
 }
 
 impl Default for SolverParams {
@@ -94,6 +100,11 @@ impl From<&SolverSettings> for SolverParams {
             }),
             stokes_factorization,
             d_factorization,
+            dips: match s.dips {
+                DipTreatment::Project => Dips::Project,
+                DipTreatment::Stop => Dips::Stop,
+            },
+            node_dip_limit: s.node_dip_limit,
         }
     }
 }

@@ -55,7 +55,7 @@ pub use crate::linalg::LinearSolver;
 use crate::linalg::{Gmres, LdltState, LuState};
 pub use bench::{BenchRow, bench_stokes, bench_stokes_default, sample_forcing};
 use matfree::{BatchWork, MatrixFree};
-pub use resistance::{Resistance, resistance_matrix};
+pub use resistance::{Resistance, resistance_matrix, resistance_on};
 
 use crate::fem::{GEOM_STRIDE, Lagrange1d, Tabulation, gauss_legendre, gemm};
 use crate::geometry::Vec2;

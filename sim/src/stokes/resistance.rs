@@ -35,6 +35,12 @@ pub fn resistance_matrix(
     grading: f64,
 ) -> Result<Resistance> {
     let mesh = Mesh::new(container, object_radius, k, n_theta, n_r, grading)?;
+    resistance_on(mesh, x_o)
+}
+
+/// The resistance matrix on a given mesh (any ray layout) at `x_o`.
+pub fn resistance_on(mesh: Mesh, x_o: Vec2) -> Result<Resistance> {
+    let (k, n_theta, n_r) = (mesh.k, mesh.n_theta, mesh.n_r);
     let mut s = StokesSolver::new(mesh, None, x_o)?;
     s.set_rigid([RigidDof::Prescribed(0.0); 3]);
     s.assemble(&Forcing::default())?;

@@ -3,6 +3,7 @@
 //! model, and the long validations (`--ignored`).
 
 mod aligned;
+mod defect_regime;
 mod nematic;
 mod simulation;
 mod stokes;

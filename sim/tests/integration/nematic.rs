@@ -215,31 +215,59 @@ fn initial_noise_perturbs_the_angle_by_at_most_its_amplitude() {
 /// -0.5 in a uniform lam1 = 0.4 field) is reported with where the point is:
 /// next to the bad node, at a point where the interpolated lam1 is indeed
 /// negative.
+/// The closure at every quadrature point of `mesh` at `x_o` (`nq` Gauss
+/// points per direction) for nodal `d11`, `d12`: the result, the fields and
+/// the geometry records (positions of the points).
+fn closure_on(
+    mesh: &Mesh,
+    x_o: [f64; 2],
+    nq: usize,
+    d11: &[f64],
+    d12: &[f64],
+    dips: activenem_sim::nematic::Dips,
+) -> (
+    Result<(), activenem_sim::nematic::ClosureAtPoint>,
+    activenem_sim::nematic::QuadFields,
+    Vec<f64>,
+) {
+    use activenem_sim::closure::Bingham;
+    use activenem_sim::nematic::{DOperator, QuadFields, QuadGeometry, closure_at_quadrature};
+    let op = DOperator::new(mesh, nq).unwrap();
+    let mut geom = QuadGeometry::new(mesh, nq);
+    geom.update(mesh, x_o);
+    let mut fields = QuadFields::new(mesh.n_elements() * nq * nq, 1.0);
+    let r = closure_at_quadrature(
+        &Bingham::default(),
+        &op.tab,
+        &geom.records,
+        &op.elements,
+        d11,
+        d12,
+        dips,
+        &mut fields,
+    );
+    (r, fields, geom.records)
+}
+
 #[test]
 fn a_closure_failure_says_where_the_quadrature_point_is() {
-    use activenem_sim::closure::{Bingham, ClosureError};
-    use activenem_sim::nematic::{DOperator, QuadFields, QuadGeometry, closure_at_quadrature};
+    use activenem_sim::closure::ClosureError;
     let mesh = Mesh::new(Container::Circle { r: 2.0 }, 1.0, 3, 16, 3, 1.5).unwrap();
-    let (x_o, nq) = ([0.3, 0.1], 6);
-    let op = DOperator::new(&mesh, nq).unwrap();
-    let mut geom = QuadGeometry::new(&mesh, nq);
-    geom.update(&mesh, x_o);
+    let x_o = [0.3, 0.1];
     let (x, y) = mesh.node_positions(x_o);
     let n = x.len();
     let (mut d11, d12) = (vec![0.6; n], vec![0.0; n]);
     let bad = n / 2 + 4;
     d11[bad] = 1.5;
-    let mut fields = QuadFields::new(mesh.n_elements() * nq * nq, 1.0);
-    let err = closure_at_quadrature(
-        &Bingham::default(),
-        &op.tab,
-        &geom.records,
-        &op.elements,
+    let (r, _, _) = closure_on(
+        &mesh,
+        x_o,
+        6,
         &d11,
         &d12,
-        &mut fields,
-    )
-    .unwrap_err();
+        activenem_sim::nematic::Dips::Project,
+    );
+    let err = r.unwrap_err();
     let dist = (err.x - x[bad]).hypot(err.y - y[bad]);
     println!(
         "{err}; {dist:.3} from the bad node at ({:.3}, {:.3})",
@@ -252,4 +280,66 @@ fn a_closure_failure_says_where_the_quadrature_point_is() {
     // elements here are at most 0.8 by 0.4: the point is in one touching the node
     assert!(dist < 0.9, "reported {dist} from the bad node");
     assert!(err.to_string().contains("at (x, y) = ("), "{err}");
+}
+
+/// An interpolant's dip between physical nodes (`Dips`): a smooth D whose
+/// lam1 = 0.1 (x - 0.1)^2 touches 0 along a line, with a director that turns
+/// across it, has every node physical and quadrature points a hair below
+/// lam1 = 0. `Dips::Stop` rejects such a point, `Dips::Project` evaluates
+/// the closure at lam1 = 0 there. The dip is an interpolation error: it is
+/// never deeper than the interpolant's largest error against the exact D at
+/// the quadrature points, and that error falls at the interpolation order
+/// (k = 3: h^4; asserted: at least 10x per halving of h), so the projection
+/// vanishes under refinement.
+#[test]
+fn dips_shrink_under_refinement() {
+    use activenem_sim::fem::GEOM_STRIDE;
+    use activenem_sim::nematic::Dips;
+    let field = |x: f64, y: f64| {
+        let lam1 = 0.1 * (x - 0.1) * (x - 0.1);
+        let psi = 1.3 * x + 0.7 * y;
+        let r = 0.5 - lam1;
+        (0.5 + r * (2.0 * psi).cos(), r * (2.0 * psi).sin())
+    };
+    let x_o = [0.3, 0.1];
+    let nq = 6;
+    let (mut dips, mut errors) = (Vec::new(), Vec::new());
+    for (nt, nr) in [(16, 3), (32, 6), (64, 12)] {
+        let mesh = Mesh::new(Container::Circle { r: 2.0 }, 1.0, 3, nt, nr, 1.0).unwrap();
+        let (x, y) = mesh.node_positions(x_o);
+        let (d11, d12): (Vec<f64>, Vec<f64>) = x.iter().zip(&y).map(|(&x, &y)| field(x, y)).unzip();
+        assert!(
+            d11.iter()
+                .zip(&d12)
+                .all(|(a, b)| 0.5 - (a - 0.5).hypot(*b) >= -1e-15)
+        );
+        let (ok, f, records) = closure_on(&mesh, x_o, nq, &d11, &d12, Dips::Project);
+        ok.unwrap();
+        let dip = f.lam1.iter().copied().fold(f64::INFINITY, f64::min);
+        let below = f.lam1.iter().filter(|&&l| l < -1e-13).count();
+        let error = (0..f.lam1.len())
+            .map(|q| {
+                let g = &records[q * GEOM_STRIDE..];
+                let (e11, e12) = field(g[0], g[1]);
+                (f.d[2 * q] - e11).hypot(f.d[2 * q + 1] - e12)
+            })
+            .fold(0.0, f64::max);
+        println!(
+            "{nt} x {nr}: deepest dip {dip:.3e} ({below} points below 0), interpolation error {error:.3e}"
+        );
+        assert!(dip < -1e-13, "the field dips between nodes at {nt} x {nr}");
+        assert!(
+            -dip <= error,
+            "a dip {dip} deeper than the interpolation error {error}"
+        );
+        let (stop, _, _) = closure_on(&mesh, x_o, nq, &d11, &d12, Dips::Stop);
+        assert!(stop.is_err(), "Dips::Stop rejects the dip");
+        dips.push(-dip);
+        errors.push(error);
+    }
+    assert!(
+        errors.windows(2).all(|w| w[1] < w[0] / 10.0),
+        "interpolation errors {errors:?} do not fall at the interpolation order"
+    );
+    assert!(dips.windows(2).all(|w| w[1] < w[0]), "dips {dips:?}");
 }

@@ -516,3 +516,36 @@ fn the_pressure_mean_is_zero_on_the_object_with_aligned_rays() {
     assert!(pmax > 1e-3);
     assert!(mean.abs() < 1e-12 * pmax, "{mean:e}");
 }
+
+/// Rays clustered toward the far side change the discretisation, not the
+/// problem: the resistance matrix on clustered meshes (strength 0.6, the
+/// chaotic scenes' layout) converges to the one on uniform rays (k = 6 on
+/// 64 x 6), in the circle and the ellipse, and near the wall (gap 0.05).
+#[test]
+fn clustered_rays_drag_converges_to_the_uniform_one() {
+    use activenem_sim::stokes::resistance_on;
+    for (c, x_o) in [
+        (Container::PAPER_CIRCLE, [0.95, 0.0]),
+        (Container::PAPER_CIRCLE, [0.3, -0.4]),
+        (Container::PAPER_ELLIPSE, [0.35, 0.25]),
+    ] {
+        let reference = resistance_matrix(c, 1.0, x_o, 6, 64, 6, 2.0)
+            .unwrap()
+            .matrix;
+        let mut errors = Vec::new();
+        for (k, nt, nr) in [(4, 16, 3), (4, 24, 4), (4, 32, 6), (4, 48, 8)] {
+            let mesh = Mesh::new(c, 1.0, k, nt, nr, 2.0)
+                .unwrap()
+                .with_ray_clustering(0.6)
+                .unwrap();
+            let r = resistance_on(mesh, x_o).unwrap();
+            let e = (0..3)
+                .map(|i| (r.matrix[i][i] - reference[i][i]).abs() / reference[i][i])
+                .fold(0.0, f64::max);
+            errors.push(e);
+        }
+        println!("{c:?} at {x_o:?}: relative errors against uniform k = 6 on 64 x 6: {errors:?}");
+        assert!(errors.windows(2).all(|w| w[1] < w[0]), "{c:?} {errors:?}");
+        assert!(*errors.last().unwrap() < 1e-5, "{c:?} {errors:?}");
+    }
+}

@@ -90,6 +90,56 @@ fn grading_ratio() {
     }
 }
 
+/// The node velocities for object velocity `u` at `x_o` match central
+/// finite differences of the node positions.
+fn assert_node_velocities_match_fd(m: &Mesh, x_o: [f64; 2], u: [f64; 2]) {
+    let (vx, vy) = m.node_velocities(x_o, u);
+    let h = 1e-6;
+    let (xp, yp) = m.node_positions([x_o[0] + h * u[0], x_o[1] + h * u[1]]);
+    let (xm, ym) = m.node_positions([x_o[0] - h * u[0], x_o[1] - h * u[1]]);
+    for g in 0..m.n_nodes() {
+        let fx = (xp[g] - xm[g]) / (2.0 * h);
+        let fy = (yp[g] - ym[g]) / (2.0 * h);
+        assert!(
+            (fx - vx[g]).abs() < 1e-7 && (fy - vy[g]).abs() < 1e-7,
+            "{:?} node {g}: ({fx}, {fy}) against ({}, {})",
+            m.layout,
+            vx[g],
+            vy[g]
+        );
+    }
+}
+
+/// The quadrature points' mesh velocity `U + A U` (`A` the mesh map of
+/// [`Mesh::quadrature_geometry_into`]) matches central finite differences
+/// of their positions.
+fn assert_quadrature_mesh_map_matches_fd(m: &Mesh, x_o: [f64; 2], u: [f64; 2]) {
+    use activenem_sim::fem::GEOM_STRIDE;
+    let (qx, qw) = gauss_legendre(5);
+    let nq = m.n_elements() * 25;
+    let mut rec = vec![0.0; nq * GEOM_STRIDE];
+    let mut map = vec![0.0; 4 * nq];
+    m.quadrature_geometry_into(x_o, &qx, &qw, &mut rec, Some(&mut map));
+    let h = 1e-6;
+    let mut rp = vec![0.0; nq * GEOM_STRIDE];
+    let mut rm = vec![0.0; nq * GEOM_STRIDE];
+    let xp = [x_o[0] + h * u[0], x_o[1] + h * u[1]];
+    let xm = [x_o[0] - h * u[0], x_o[1] - h * u[1]];
+    m.quadrature_geometry_into(xp, &qx, &qw, &mut rp, None);
+    m.quadrature_geometry_into(xm, &qx, &qw, &mut rm, None);
+    for q in 0..nq {
+        let a = &map[4 * q..4 * q + 4];
+        let w = [
+            u[0] + a[0] * u[0] + a[1] * u[1],
+            u[1] + a[2] * u[0] + a[3] * u[1],
+        ];
+        for r in 0..2 {
+            let fd = (rp[q * GEOM_STRIDE + r] - rm[q * GEOM_STRIDE + r]) / (2.0 * h);
+            assert!((fd - w[r]).abs() < 1e-7, "point {q}: {fd} against {}", w[r]);
+        }
+    }
+}
+
 #[test]
 fn mesh_velocity_matches_finite_differences() {
     for c in [
@@ -98,20 +148,7 @@ fn mesh_velocity_matches_finite_differences() {
         Container::PAPER_SQUARE,
     ] {
         let m = Mesh::new(c, 1.0, 4, 12, 3, 2.0).unwrap();
-        let x_o = [0.4, 0.3];
-        let u = [0.7, -1.3];
-        let (vx, vy) = m.node_velocities(x_o, u);
-        let h = 1e-6;
-        let (xp, yp) = m.node_positions([x_o[0] + h * u[0], x_o[1] + h * u[1]]);
-        let (xm, ym) = m.node_positions([x_o[0] - h * u[0], x_o[1] - h * u[1]]);
-        for g in 0..m.n_nodes() {
-            let fx = (xp[g] - xm[g]) / (2.0 * h);
-            let fy = (yp[g] - ym[g]) / (2.0 * h);
-            assert!(
-                (fx - vx[g]).abs() < 1e-7 && (fy - vy[g]).abs() < 1e-7,
-                "{c:?} {g}"
-            );
-        }
+        assert_node_velocities_match_fd(&m, [0.4, 0.3], [0.7, -1.3]);
     }
 }
 
@@ -134,6 +171,21 @@ fn exact_jacobian_matches_finite_differences() {
     }
 }
 
+/// The largest offset `t` along the unit direction `e` at which a unit
+/// object keeps a gap of at least `gap` to the wall (bisection).
+fn offset_at_gap(c: Container, e: [f64; 2], gap: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, 3.0);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if c.gap([mid * e[0], mid * e[1]], 1.0) >= gap {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
 #[test]
 fn jacobians_positive_down_to_gap_001() {
     let (q, _) = gauss_legendre(6);
@@ -151,17 +203,7 @@ fn jacobians_positive_down_to_gap_001() {
             let e = [dir.cos(), dir.sin()];
             // walk out along the direction to gap 0.01
             for frac in [0.0, 0.3, 0.6, 0.9, 1.0] {
-                // find the largest t with gap >= 0.01 by bisection
-                let (mut lo, mut hi) = (0.0, 3.0);
-                for _ in 0..60 {
-                    let mid = 0.5 * (lo + hi);
-                    if c.gap([mid * e[0], mid * e[1]], 1.0) >= 0.01 {
-                        lo = mid;
-                    } else {
-                        hi = mid;
-                    }
-                }
-                let t = frac * lo;
+                let t = frac * offset_at_gap(c, e, 0.01);
                 let x_o = [t * e[0], t * e[1]];
                 assert!(c.gap(x_o, 1.0) >= 0.01 - 1e-12);
                 let j = m.min_jacobian(x_o, &pts);
@@ -180,7 +222,6 @@ fn jacobians_positive_down_to_gap_001() {
 /// tangential motion) matches finite differences of their positions.
 #[test]
 fn aligned_rays_pass_through_the_junctions_and_move_with_the_object() {
-    use activenem_sim::fem::GEOM_STRIDE;
     use activenem_sim::mesh::RayLayout;
     let c = Container::PAPER_SQUARE;
     let m = Mesh::new(c, 1.0, 3, 20, 3, 2.0).unwrap();
@@ -218,39 +259,75 @@ fn aligned_rays_pass_through_the_junctions_and_move_with_the_object() {
             assert!(hit, "junction {p:?} is not a wall node at x_o = {x_o:?}");
         }
         assert_eq!(m.node_angle_at(x_o, 0).0, 0.0);
-        let (qx, qw) = gauss_legendre(5);
-        let nq = m.n_elements() * 25;
-        let mut rec = vec![0.0; nq * GEOM_STRIDE];
-        let mut map = vec![0.0; 4 * nq];
-        m.quadrature_geometry_into(x_o, &qx, &qw, &mut rec, Some(&mut map));
-        let u = [0.7, -1.3];
-        let h = 1e-6;
-        let mut rp = vec![0.0; nq * GEOM_STRIDE];
-        let mut rm = vec![0.0; nq * GEOM_STRIDE];
-        m.quadrature_geometry_into(
-            [x_o[0] + h * u[0], x_o[1] + h * u[1]],
-            &qx,
-            &qw,
-            &mut rp,
-            None,
-        );
-        m.quadrature_geometry_into(
-            [x_o[0] - h * u[0], x_o[1] - h * u[1]],
-            &qx,
-            &qw,
-            &mut rm,
-            None,
-        );
-        for q in 0..nq {
-            let a = &map[4 * q..4 * q + 4];
-            let w = [
-                u[0] + a[0] * u[0] + a[1] * u[1],
-                u[1] + a[2] * u[0] + a[3] * u[1],
-            ];
-            for r in 0..2 {
-                let fd = (rp[q * GEOM_STRIDE + r] - rm[q * GEOM_STRIDE + r]) / (2.0 * h);
-                assert!((fd - w[r]).abs() < 1e-7, "point {q}: {fd} against {}", w[r]);
-            }
+        assert_quadrature_mesh_map_matches_fd(&m, x_o, [0.7, -1.3]);
+    }
+}
+
+/// Rays clustered toward the far side (`RayLayout::Clustered`): with the
+/// object at the centre the angles are the uniform ones; off centre the
+/// angular node spacing on the far side is `(1 - beta) / (1 + beta)` times
+/// that on the near side (`beta = c |x_o| / (R - a)`); the node and
+/// quadrature-point velocities (with the rays' tangential motion) match
+/// finite differences of their positions; and the Jacobian stays positive
+/// at the strongest clustering down to a gap of 0.01, in the circle and
+/// the ellipse.
+#[test]
+fn clustered_rays_are_denser_on_the_far_side_and_move_with_the_object() {
+    use activenem_sim::mesh::{MAX_RAY_CLUSTERING, RayLayout};
+    let c = Container::PAPER_CIRCLE;
+    let uniform = Mesh::new(c, 1.0, 3, 24, 4, 1.0).unwrap();
+    let m = uniform.clone().with_ray_clustering(0.6).unwrap();
+    assert!(matches!(m.layout, RayLayout::Clustered { .. }));
+    let (xu, yu) = uniform.node_positions([0.0, 0.0]);
+    let (xc, yc) = m.node_positions([0.0, 0.0]);
+    assert_eq!((xu, yu), (xc, yc));
+    // object at (0.8, 0): beta = 0.6 * 0.8 / 1 = 0.48; the near side is at
+    // lab angle 0 (node a = 0), the far side at pi (node a = n_ang / 2)
+    let x_o = [0.8, 0.0];
+    let beta = 0.48;
+    let h = |a: usize| m.node_angle_at(x_o, a + 1).0 - m.node_angle_at(x_o, a).0;
+    let n = m.n_ang();
+    // spacing between the two nodes straddling each side (first order in h)
+    let near = m.node_angle_at(x_o, 1).0 - (m.node_angle_at(x_o, n - 1).0 - 2.0 * PI);
+    let far = m.node_angle_at(x_o, n / 2 + 1).0 - m.node_angle_at(x_o, n / 2 - 1).0;
+    let ratio = far / near;
+    let want = (1.0 - beta) / (1.0 + beta);
+    assert!(
+        (ratio - want).abs() < 0.02 * want,
+        "far/near spacing {ratio} against {want}"
+    );
+    assert!((0..n - 1).all(|a| h(a) > 0.0), "angles increase");
+    for c in [Container::PAPER_CIRCLE, Container::PAPER_ELLIPSE] {
+        let m = Mesh::new(c, 1.0, 4, 12, 3, 2.0)
+            .unwrap()
+            .with_ray_clustering(0.7)
+            .unwrap();
+        let (x_o, u) = ([0.4, 0.3], [0.7, -1.3]);
+        assert_node_velocities_match_fd(&m, x_o, u);
+        assert_quadrature_mesh_map_matches_fd(&m, x_o, u);
+        // the strongest clustering keeps every Jacobian positive near contact
+        let m = Mesh::new(c, 1.0, 4, 24, 4, 3.0)
+            .unwrap()
+            .with_ray_clustering(MAX_RAY_CLUSTERING)
+            .unwrap();
+        let (q, _) = gauss_legendre(6);
+        let mut pts = q.clone();
+        pts.extend_from_slice(&[-1.0, 1.0]);
+        for i in 0..12 {
+            let dir = 2.0 * PI * i as f64 / 12.0 + 0.05;
+            let e = [dir.cos(), dir.sin()];
+            let lo = offset_at_gap(c, e, 0.01);
+            let x_o = [lo * e[0], lo * e[1]];
+            let j = m.min_jacobian(x_o, &pts);
+            assert!(j > 0.0, "{c:?} at {x_o:?}: min det J = {j}");
         }
     }
+    // out of range, and the rounded square (whose rays follow its junctions)
+    let base = Mesh::new(Container::PAPER_CIRCLE, 1.0, 3, 24, 4, 1.0).unwrap();
+    assert!(base.clone().with_ray_clustering(0.95).is_err());
+    assert!(base.clone().with_ray_clustering(-0.1).is_err());
+    assert!(base.with_ray_clustering(f64::NAN).is_err());
+    let sq = Mesh::new(Container::PAPER_SQUARE, 1.0, 3, 24, 4, 1.0).unwrap();
+    let err = sq.with_ray_clustering(0.5).unwrap_err().to_string();
+    assert!(err.contains("rounded square"), "{err}");
 }
