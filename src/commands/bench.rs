@@ -19,29 +19,34 @@ pub struct StepBenchOptions {
     pub sets: Vec<String>,
 }
 
-/// The resolutions of the table: (k, n_theta, n_r, grading, ray
-/// clustering). k = 3 on 32 x 4 is the paper's resolution (5,186 unknowns
-/// against its 4,880); k = 3 on 24 x 4 with grading 2 is the shipped
-/// default, and 22 x 8 with grading 1 and clustering 0.6 the chaotic
-/// scenes' layout (its cost against the default row is the layout's
-/// share).
-const RESOLUTIONS: [(u32, u32, u32, f64, f64); 9] = [
-    (2, 32, 4, 2.0, 0.0),
-    (3, 24, 4, 2.0, 0.0),
-    (3, 32, 4, 2.0, 0.0),
-    (3, 32, 6, 2.0, 0.0),
-    (3, 22, 8, 1.0, 0.6),
-    (3, 24, 8, 1.0, 0.6),
-    (4, 24, 4, 2.0, 0.0),
-    (3, 48, 8, 2.0, 0.0),
-    (5, 24, 4, 2.0, 0.0),
+/// One row of the table: k, n_theta, n_r, grading, ray clustering,
+/// contact clustering.
+type Row = (u32, u32, u32, f64, f64, f64);
+
+/// The resolutions of the table. k = 3 on 32 x 4 is the paper's resolution
+/// (5,186 unknowns against its 4,880); k = 3 on 24 x 4 with grading 2 is
+/// the shipped default, and 24 x 8 with grading 1, ray clustering 0.6 and
+/// contact clustering 0.3 the chaotic scenes' layout (its cost against the
+/// default row is the layout's share, the row without contact clustering
+/// the contact map's).
+const RESOLUTIONS: [Row; 9] = [
+    (2, 32, 4, 2.0, 0.0, 0.0),
+    (3, 24, 4, 2.0, 0.0, 0.0),
+    (3, 32, 4, 2.0, 0.0, 0.0),
+    (3, 32, 6, 2.0, 0.0, 0.0),
+    (3, 24, 8, 1.0, 0.6, 0.0),
+    (3, 24, 8, 1.0, 0.6, 0.3),
+    (4, 24, 4, 2.0, 0.0, 0.0),
+    (3, 48, 8, 2.0, 0.0, 0.0),
+    (5, 24, 4, 2.0, 0.0, 0.0),
 ];
 
-fn scenario(sets: &[String], row: (u32, u32, u32, f64, f64)) -> anyhow::Result<Scenario> {
-    let (k, n_theta, n_r, grading, clustering) = row;
+fn scenario(sets: &[String], row: Row) -> anyhow::Result<Scenario> {
+    let (k, n_theta, n_r, grading, clustering, contact) = row;
     let mut all = vec![
         format!("discretisation.grading={grading:?}"),
         format!("discretisation.ray_clustering={clustering:?}"),
+        format!("discretisation.contact_clustering={contact:?}"),
     ];
     all.extend_from_slice(sets);
     all.push(format!("discretisation.k={k}"));
@@ -54,15 +59,16 @@ fn ms(s: f64) -> f64 {
     s * 1e3
 }
 
-fn print_row(r: &StepBenchRow, grading: f64, clustering: f64) {
+fn print_row(r: &StepBenchRow, grading: f64, clustering: f64, contact: f64) {
     let p = &r.parts;
     println!(
-        "{:>2} {:>4}x{:<2} {:>4} {:>4} {:>6} {:>6} {:>7.2} | {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>5.2} {:>6.3} | {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>5.2} {:>6.3} | {:>6.3}",
+        "{:>2} {:>4}x{:<2} {:>4} {:>4} {:>4} {:>6} {:>6} {:>7.2} | {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>5.2} {:>6.3} | {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>5.2} {:>6.3} | {:>6.3}",
         r.k,
         r.n_theta,
         r.n_r,
         grading,
         clustering,
+        contact,
         r.nodes,
         r.total_dofs,
         ms(r.per_step()),
@@ -94,11 +100,12 @@ pub fn bench_step_cmd(opts: &StepBenchOptions) -> anyhow::Result<ExitCode> {
         opts.steps
     );
     println!(
-        "{:>2} {:>7} {:>4} {:>4} {:>6} {:>6} {:>7} | {:>6} {:>6} {:>6} {:>6} {:>6} {:>5} {:>6} | {:>6} {:>6} {:>6} {:>6} {:>6} {:>5} {:>6} | {:>6}",
+        "{:>2} {:>7} {:>4} {:>4} {:>4} {:>6} {:>6} {:>7} | {:>6} {:>6} {:>6} {:>6} {:>6} {:>5} {:>6} | {:>6} {:>6} {:>6} {:>6} {:>6} {:>5} {:>6} | {:>6}",
         "k",
         "mesh",
         "grad",
         "clus",
+        "cont",
         "nodes",
         "DOFs",
         "step",
@@ -121,10 +128,10 @@ pub fn bench_step_cmd(opts: &StepBenchOptions) -> anyhow::Result<ExitCode> {
     for row in RESOLUTIONS {
         let s = scenario(&opts.sets, row)?;
         let r = bench_step(&s, 20, opts.steps)?;
-        print_row(&r, row.3, row.4);
+        print_row(&r, row.3, row.4, row.5);
     }
     println!(
-        "grad: radial grading; clus: ray clustering toward the far side (discretisation.ray_clustering). DOFs: Stokes unknowns (velocity, 3 rigid, pressure) + D11 + D12. S.*: Stokes geometry, assembly (element data at the quadrature points; the matrix only on steps that factor), factorization, solve (GMRES on the matrix-free operator preconditioned by an older factorization, or triangular solves after a new one); GMRES: iterations per step; refac: fraction of steps that factored (--set discretisation.solver.stokes_reuse=false factors every step, to compare); D.*: explicit right-hand side, geometry, assembly and Cholesky (only on steps that factor), solves (PCG preconditioned by an older Cholesky factorization, or triangular solves after a new one); PCG: iterations per step; refac: fraction of D solves that factored (--set discretisation.solver.d_reuse=false factors every step); output: frame through the MCAP writer amortised over the output interval."
+        "grad: radial grading; clus: ray clustering toward the far side (discretisation.ray_clustering); cont: contact clustering (discretisation.contact_clustering). DOFs: Stokes unknowns (velocity, 3 rigid, pressure) + D11 + D12. S.*: Stokes geometry, assembly (element data at the quadrature points; the matrix only on steps that factor), factorization, solve (GMRES on the matrix-free operator preconditioned by an older factorization, or triangular solves after a new one); GMRES: iterations per step; refac: fraction of steps that factored (--set discretisation.solver.stokes_reuse=false factors every step, to compare); D.*: explicit right-hand side, geometry, assembly and Cholesky (only on steps that factor), solves (PCG preconditioned by an older Cholesky factorization, or triangular solves after a new one); PCG: iterations per step; refac: fraction of D solves that factored (--set discretisation.solver.d_reuse=false factors every step); output: frame through the MCAP writer amortised over the output interval."
     );
     if opts.stability {
         println!();
@@ -139,7 +146,7 @@ pub fn bench_step_cmd(opts: &StepBenchOptions) -> anyhow::Result<ExitCode> {
             for alpha in [5.0, 0.0] {
                 let mut sets = opts.sets.clone();
                 sets.push(format!("physics.alpha={alpha}"));
-                let s = scenario(&sets, (k, nt, nr, 2.0, 0.0))?;
+                let s = scenario(&sets, (k, nt, nr, 2.0, 0.0, 0.0))?;
                 let (a, b) = largest_stable_dt(&s, 20.0, 0.02, 1.28, 0.05)?;
                 println!(
                     "{:>2} {:>4}x{:<2} {:>8.1} | {:>12.4} {:>12.4}",

@@ -4,7 +4,8 @@
 use activenem_analyze::{AnalyzeParams, WorkPrecisionPoint, analyze_runs, work_precision_chart};
 use activenem_ground::ogrid::Resolution;
 use activenem_sim::geometry::Container;
-use activenem_sim::stokes::{bench_stokes_default, resistance_matrix};
+use activenem_sim::mesh::Mesh;
+use activenem_sim::stokes::{bench_stokes_default, resistance_on};
 use activenem_track::{TrackParams, track_recording};
 use anyhow::{Context, bail};
 use std::path::{Path, PathBuf};
@@ -83,6 +84,14 @@ pub struct ResistanceArgs {
     /// Ratio of largest to smallest element along a ray (>= 1).
     #[arg(long, default_value_t = 2.0)]
     pub grading: f64,
+    /// Ray clustering toward the far side (0..=0.9; circle and ellipse),
+    /// as `discretisation.ray_clustering`.
+    #[arg(long = "ray-clustering", default_value_t = 0.0)]
+    pub ray_clustering: f64,
+    /// Fraction of the rays gathered at the contact point (0..=0.8; circle),
+    /// as `discretisation.contact_clustering`.
+    #[arg(long = "contact-clustering", default_value_t = 0.0)]
+    pub contact_clustering: f64,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
@@ -95,16 +104,12 @@ pub fn resistance(a: ResistanceArgs) -> anyhow::Result<ExitCode> {
     if !(a.ro.is_finite() && a.ro >= 0.0) {
         bail!("--ro {}: must be a finite offset >= 0", a.ro);
     }
-    let r = resistance_matrix(
-        container,
-        a.radius,
-        [-a.ro, 0.0],
-        a.k,
-        a.n_theta,
-        a.n_r,
-        a.grading,
-    )
-    .with_context(|| format!("--container {} --ro {}", a.container, a.ro))?;
+    let r = Mesh::new(container, a.radius, a.k, a.n_theta, a.n_r, a.grading)
+        .and_then(|m| m.with_ray_clustering(a.ray_clustering))
+        .and_then(|m| m.with_contact_clustering(a.contact_clustering))
+        .map_err(anyhow::Error::from)
+        .and_then(|m| Ok(resistance_on(m, [-a.ro, 0.0])?))
+        .with_context(|| format!("--container {} --ro {}", a.container, a.ro))?;
     if a.json {
         println!(
             "{}",

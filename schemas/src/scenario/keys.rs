@@ -44,6 +44,7 @@ const SECTIONS: &[(&str, &[&str])] = &[
             "n_r",
             "grading",
             "ray_clustering",
+            "contact_clustering",
             "dt",
             "solver",
         ],

@@ -414,6 +414,10 @@ pub struct Discretisation {
     /// `(1 + beta) / (1 - beta)` times the near side's ray density,
     /// `beta = ray_clustering |x_o| / (container extent - object radius)`.
     pub ray_clustering: f64,
+    /// Fraction of the rays gathered at the contact point, the wall point
+    /// nearest the object, in a window that follows the lubrication layer
+    /// `sqrt(2 a gap)` (circle only; 0 = none).
+    pub contact_clustering: f64,
     /// Time step.
     pub dt: f64,
     /// `[discretisation.solver]`: how the discrete equations are solved.
@@ -428,6 +432,7 @@ impl Default for Discretisation {
             n_r: 4,
             grading: 2.0,
             ray_clustering: 0.0,
+            contact_clustering: 0.0,
             dt: 0.02,
             solver: SolverSettings::default(),
         }

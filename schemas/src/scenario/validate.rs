@@ -293,6 +293,19 @@ impl Scenario {
                 "0 for container = \"rounded_square\"",
             ));
         }
+        check(
+            "discretisation.contact_clustering",
+            d.contact_clustering,
+            &Range::closed(0.0, 0.8),
+        )?;
+        if d.contact_clustering > 0.0 && !matches!(shape, Container::Circle { .. }) {
+            return Err(out_of_range(
+                "discretisation.contact_clustering",
+                d.contact_clustering,
+                "is defined for the circle only (its contact point lies along the object's offset)",
+                "0 for this container",
+            ));
+        }
         check("discretisation.dt", d.dt, &Range::positive(10.0))?;
         let sv = &d.solver;
         let tol = Range::closed(1e-14, 1e-3);

@@ -258,6 +258,17 @@ fn element_order_outside_2_to_7_is_rejected() {
     );
     parse("[discretisation]\nray_clustering = 0.9\n", &[]).unwrap();
     rejects(
+        "[discretisation]\ncontact_clustering = 0.85\n",
+        &[],
+        &["discretisation.contact_clustering = 0.85", "[0, 0.8]"],
+    );
+    rejects(
+        "[geometry]\ncontainer = \"ellipse\"\nsemi_axes = [2.2, 1.8]\n[discretisation]\ncontact_clustering = 0.3\n",
+        &[],
+        &["discretisation.contact_clustering = 0.3", "circle only"],
+    );
+    parse("[discretisation]\ncontact_clustering = 0.3\n", &[]).unwrap();
+    rejects(
         "[discretisation.solver]\nnode_dip_limit = 0.2\n",
         &[],
         &["discretisation.solver.node_dip_limit = 0.2", "[0, 0.05]"],

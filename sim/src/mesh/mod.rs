@@ -78,16 +78,121 @@ pub enum RayLayout {
     /// monotone. The angles move with `x_o` (linearly), and the mesh
     /// velocity has the matching tangential part.
     Clustered {
-        /// Clustering strength `c` in `(0, 0.9]`.
+        /// Clustering strength `c` in `[0, 0.9]`.
         strength: f64,
         /// `l`: the bound on `|x_o|` the strength is scaled by.
         reach: f64,
+        /// Rays also gathered at the contact point, in proportion to the
+        /// gap ([`contact_angle`]): the weight `m` in `[0, 0.8]` (circle
+        /// only; 0: none).
+        contact: f64,
     },
 }
 
 /// Largest ray clustering [`Mesh::with_ray_clustering`] accepts: rays at most
 /// 19 times denser on the far side than on the near side.
 pub const MAX_RAY_CLUSTERING: f64 = 0.9;
+
+/// Largest contact clustering weight [`Mesh::with_contact_clustering`]
+/// accepts (rays elsewhere at least 1 / (1 - 0.8) = 5 times sparser at
+/// most).
+pub const MAX_CONTACT_CLUSTERING: f64 = 0.8;
+
+/// The contact map: a fraction `m` of the rays gathered at the contact
+/// point of a circular container (radius `l + a`, object radius `a`, object
+/// at `x_o`), composed after a map `(phi1, dphi1/deta, dphi1/dx_o)`. The
+/// lab angle `phi` solves `G(phi) = phi1` with
+///
+/// ```text
+/// G(phi) = phi - m h(phi - theta_n, Q),  h(u, Q) = u - 2 atan(Q tan(u / 2)),
+/// ```
+///
+/// the distribution of a uniform density mixed with weight `m` with a
+/// Poisson kernel centred on the contact direction `theta_n` (the direction
+/// of `x_o`): the ray density at the contact point is `(1 - m) + m Q` times
+/// the uniform one, and the kernel's half width `2 / (Q + 1)` follows the
+/// lubrication layer, `Q = 1 + (r / l) (sqrt(1 + a / (2 delta)) - 1)` with
+/// `r = |x_o|` and `delta = l - r` the gap (half width `2 sqrt(2 delta / a)`
+/// radians when `delta` is small; `Q = 1`, no gathering, with the object at
+/// the centre, where `theta_n` is undefined). `G' >= 1 - m > 0`, so `phi`
+/// is found by a bracketed Newton iteration; its gradients follow from
+/// `G(phi(x_o), x_o) = phi1(x_o)`.
+pub fn contact_angle(
+    (phi1, dphi1, gphi1): (f64, f64, Vec2),
+    x_o: Vec2,
+    m: f64,
+    l: f64,
+    a: f64,
+) -> (f64, f64, Vec2) {
+    let r = x_o[0].hypot(x_o[1]);
+    let delta = (l - r).max(1e-300);
+    let big_s = (1.0 + a / (2.0 * delta)).sqrt();
+    let q = 1.0 + (r / l) * (big_s - 1.0);
+    // dQ/dr, for the gradient
+    let dq_dr = (big_s - 1.0) / l + (r / l) * a / (4.0 * big_s * delta * delta);
+    let theta_n = x_o[1].atan2(x_o[0]);
+    // h(u) with u wrapped to (-pi, pi]: continuous across the wrap (h = 0 at
+    // u = +-pi), with its derivatives in u and Q
+    let h = |phi: f64| {
+        let u = (phi - theta_n + PI).rem_euclid(2.0 * PI) - PI;
+        let (sh, ch) = (0.5 * u).sin_cos();
+        let den = ch * ch + q * q * sh * sh;
+        let hv = u - 2.0 * (q * sh).atan2(ch);
+        let hu = 1.0 - q / den;
+        let hq = -u.sin() / den;
+        (hv, hu, hq)
+    };
+    // G(phi) = phi1 with |h| <= pi: phi in [phi1 - m pi, phi1 + m pi]
+    let (mut lo, mut hi) = (phi1 - m * PI, phi1 + m * PI);
+    let mut phi = phi1;
+    for _ in 0..100 {
+        let (hv, hu, _) = h(phi);
+        let g = phi - m * hv - phi1;
+        if g.abs() < 1e-15 {
+            break;
+        }
+        if g > 0.0 {
+            hi = phi;
+        } else {
+            lo = phi;
+        }
+        let next = phi - g / (1.0 - m * hu);
+        phi = if next > lo && next < hi {
+            next
+        } else {
+            0.5 * (lo + hi)
+        };
+    }
+    let (_, hu, hq) = h(phi);
+    let gp = 1.0 - m * hu;
+    // d(theta_n)/dx_o and dQ/dx_o; at the centre h_u = 0 and Q = 1 exactly,
+    // and the product h_u grad theta_n tends to -dQ/dr (sin, -cos)(phi)
+    // which the limit below takes
+    let (g_theta, g_q) = if r > 1e-12 {
+        (
+            [-x_o[1] / (r * r), x_o[0] / (r * r)],
+            [dq_dr * x_o[0] / r, dq_dr * x_o[1] / r],
+        )
+    } else {
+        ([0.0; 2], [0.0; 2])
+    };
+    // G_xo = m h_u grad theta_n - m h_Q grad Q
+    let mut gx = [
+        m * hu * g_theta[0] - m * hq * g_q[0],
+        m * hu * g_theta[1] - m * hq * g_q[1],
+    ];
+    if r <= 1e-12 {
+        // G ~ phi + m (Q - 1) sin(phi - theta_n), Q - 1 ~ dQ/dr r: G_xo =
+        // m dQ/dr (sin phi, -cos phi)
+        let (sp, cp) = phi.sin_cos();
+        gx = [m * dq_dr * sp, -m * dq_dr * cp];
+    }
+    (
+        phi,
+        dphi1 / gp,
+        [(gphi1[0] - gx[0]) / gp, (gphi1[1] - gx[1]) / gp],
+    )
+}
 
 /// The structured O-grid.
 #[derive(Debug, Clone)]
@@ -172,7 +277,53 @@ impl Mesh {
                 self.radius
             )));
         }
-        self.layout = RayLayout::Clustered { strength: c, reach };
+        self.layout = RayLayout::Clustered {
+            strength: c,
+            reach,
+            contact: 0.0,
+        };
+        Ok(self)
+    }
+
+    /// The same mesh with a fraction `m` of its rays gathered at the
+    /// contact point, the wall point nearest the object, in a window whose
+    /// width follows the lubrication layer `sqrt(2 a delta)`
+    /// ([`contact_angle`]); composes with [`Mesh::with_ray_clustering`].
+    /// The circle only (its contact point is along `x_o`). `m = 0` leaves
+    /// the mesh as it is.
+    pub fn with_contact_clustering(mut self, m: f64) -> Result<Self, MeshError> {
+        if !(0.0..=MAX_CONTACT_CLUSTERING).contains(&m) {
+            return Err(MeshError::Invalid(format!(
+                "contact clustering = {m} is outside 0..={MAX_CONTACT_CLUSTERING}"
+            )));
+        }
+        if m == 0.0 {
+            return Ok(self);
+        }
+        let Container::Circle { r } = self.container else {
+            return Err(MeshError::Invalid(format!(
+                "contact clustering = {m}: only the circle takes it"
+            )));
+        };
+        let reach = r - self.radius;
+        if reach.is_nan() || reach <= 0.0 {
+            return Err(MeshError::Invalid(format!(
+                "contact clustering = {m}: the object (radius {}) does not fit the container",
+                self.radius
+            )));
+        }
+        self.layout = match self.layout {
+            RayLayout::Clustered { strength, .. } => RayLayout::Clustered {
+                strength,
+                reach,
+                contact: m,
+            },
+            _ => RayLayout::Clustered {
+                strength: 0.0,
+                reach,
+                contact: m,
+            },
+        };
         Ok(self)
     }
 
@@ -247,15 +398,23 @@ impl Mesh {
             RayLayout::Uniform => {
                 return (self.angle(e_theta, eta), self.dangle_deta(), [0.0; 2]);
             }
-            RayLayout::Clustered { strength, reach } => {
+            RayLayout::Clustered {
+                strength,
+                reach,
+                contact,
+            } => {
                 let theta = self.angle(e_theta, eta);
                 let f = strength / reach;
                 let (s, c) = theta.sin_cos();
-                return (
+                let far = (
                     theta + f * (x_o[0] * s - x_o[1] * c),
                     (1.0 + f * (x_o[0] * c + x_o[1] * s)) * self.dangle_deta(),
                     [f * s, -f * c],
                 );
+                if contact == 0.0 {
+                    return far;
+                }
+                return contact_angle(far, x_o, contact, reach, self.radius);
             }
             RayLayout::Aligned { .. } => {}
         }

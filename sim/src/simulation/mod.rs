@@ -113,6 +113,7 @@ pub fn mesh_of(s: &Scenario) -> Result<Mesh, SimError> {
         d.grading,
     )
     .and_then(|m| m.with_ray_clustering(d.ray_clustering))
+    .and_then(|m| m.with_contact_clustering(d.contact_clustering))
     .map_err(|e| SimError::Setup(e.to_string()))
 }
 

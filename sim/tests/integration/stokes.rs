@@ -549,3 +549,41 @@ fn clustered_rays_drag_converges_to_the_uniform_one() {
         assert!(*errors.last().unwrap() < 1e-5, "{c:?} {errors:?}");
     }
 }
+
+/// The lubrication layer near contact: at a gap of 2e-4 the normal
+/// resistance needs rays a few hundredths of a radian apart at the
+/// contact point. With the chaotic scenes' far-side clustering alone, 24
+/// rays give less than a tenth of it; with the contact clustering (weight
+/// 0.3) the error is below 5% at 24 rays and falls with more rays, toward
+/// k = 4 on 64 rays with weight 0.5 (1.333205e7, the same to 7 digits on
+/// 96 rays and at k = 5).
+#[test]
+fn contact_clustering_resolves_the_lubrication_layer() {
+    use activenem_sim::stokes::resistance_on;
+    let c = Container::PAPER_CIRCLE;
+    let x_o = [0.9998, 0.0];
+    let mesh = |k, nt, far, contact| {
+        Mesh::new(c, 1.0, k, nt, 8, 1.0)
+            .unwrap()
+            .with_ray_clustering(far)
+            .unwrap()
+            .with_contact_clustering(contact)
+            .unwrap()
+    };
+    let reference = resistance_on(mesh(4, 64, 0.6, 0.5), x_o).unwrap().matrix[0][0];
+    let far_only = resistance_on(mesh(3, 24, 0.6, 0.0), x_o).unwrap().matrix[0][0];
+    let errors: Vec<f64> = [24, 32, 48]
+        .iter()
+        .map(|&nt| {
+            let r = resistance_on(mesh(3, nt, 0.6, 0.3), x_o).unwrap().matrix[0][0];
+            (r - reference).abs() / reference
+        })
+        .collect();
+    println!(
+        "R_xx at gap 2e-4: reference {reference:.6e}; far-side clustering alone on 24 rays {far_only:.4e}; with contact clustering, relative errors on 24, 32, 48 rays {errors:?}"
+    );
+    assert!((reference - 1.333205e7).abs() < 1e-6 * reference);
+    assert!(far_only < 0.1 * reference);
+    assert!(errors[0] < 0.05, "{errors:?}");
+    assert!(errors.windows(2).all(|w| w[1] < w[0]), "{errors:?}");
+}

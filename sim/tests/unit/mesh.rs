@@ -91,7 +91,10 @@ fn grading_ratio() {
 }
 
 /// The node velocities for object velocity `u` at `x_o` match central
-/// finite differences of the node positions.
+/// finite differences of the node positions (to 1e-7, relative where the
+/// nodes move faster than 1: near contact the contact map sweeps its rays
+/// at up to ~25 times the object's speed, and the differences' own
+/// truncation error grows with it).
 fn assert_node_velocities_match_fd(m: &Mesh, x_o: [f64; 2], u: [f64; 2]) {
     let (vx, vy) = m.node_velocities(x_o, u);
     let h = 1e-6;
@@ -100,8 +103,9 @@ fn assert_node_velocities_match_fd(m: &Mesh, x_o: [f64; 2], u: [f64; 2]) {
     for g in 0..m.n_nodes() {
         let fx = (xp[g] - xm[g]) / (2.0 * h);
         let fy = (yp[g] - ym[g]) / (2.0 * h);
+        let tol = 1e-7 * vx[g].abs().max(vy[g].abs()).max(1.0);
         assert!(
-            (fx - vx[g]).abs() < 1e-7 && (fy - vy[g]).abs() < 1e-7,
+            (fx - vx[g]).abs() < tol && (fy - vy[g]).abs() < tol,
             "{:?} node {g}: ({fx}, {fy}) against ({}, {})",
             m.layout,
             vx[g],
@@ -135,7 +139,8 @@ fn assert_quadrature_mesh_map_matches_fd(m: &Mesh, x_o: [f64; 2], u: [f64; 2]) {
         ];
         for r in 0..2 {
             let fd = (rp[q * GEOM_STRIDE + r] - rm[q * GEOM_STRIDE + r]) / (2.0 * h);
-            assert!((fd - w[r]).abs() < 1e-7, "point {q}: {fd} against {}", w[r]);
+            let tol = 1e-7 * w[r].abs().max(1.0);
+            assert!((fd - w[r]).abs() < tol, "point {q}: {fd} against {}", w[r]);
         }
     }
 }
@@ -330,4 +335,80 @@ fn clustered_rays_are_denser_on_the_far_side_and_move_with_the_object() {
     let sq = Mesh::new(Container::PAPER_SQUARE, 1.0, 3, 24, 4, 1.0).unwrap();
     let err = sq.with_ray_clustering(0.5).unwrap_err().to_string();
     assert!(err.contains("rounded square"), "{err}");
+}
+
+/// Rays gathered at the contact point (`Mesh::with_contact_clustering`):
+/// the ray density at the contact point grows as the gap closes, to about
+/// `(1 - m) + m Q` times the uniform one (`Q ~ sqrt(a / (2 gap))`); the
+/// map is the identity with the object at the centre and moves smoothly
+/// through it; node and quadrature-point velocities match finite
+/// differences (composed with the far-side clustering, near the centre,
+/// mid-way and at a gap of 2e-3); and the Jacobian stays positive down to
+/// a gap of 1e-4.
+#[test]
+fn contact_clustering_gathers_rays_where_the_gap_closes() {
+    let c = Container::PAPER_CIRCLE;
+    let base = Mesh::new(c, 1.0, 3, 24, 4, 1.0).unwrap();
+    let m = base.clone().with_contact_clustering(0.3).unwrap();
+    assert_eq!(
+        base.node_positions([0.0, 0.0]),
+        m.node_positions([0.0, 0.0])
+    );
+    // density at the contact point (lab angle 0 for x_o on +x): the spacing
+    // of the two nodes straddling it against the uniform spacing
+    let n = m.n_ang();
+    let uniform = base.node_angle(1) - (base.node_angle(n - 1) - 2.0 * PI);
+    let mut last = 1.0;
+    for gap in [0.3, 0.05, 0.005, 5e-4] {
+        let x_o = [1.0 - gap, 0.0];
+        let spacing = m.node_angle_at(x_o, 1).0 - (m.node_angle_at(x_o, n - 1).0 - 2.0 * PI);
+        let gain = uniform / spacing;
+        let q = 1.0 + (1.0 - gap) * ((1.0 + 1.0 / (2.0 * gap)).sqrt() - 1.0);
+        let want = 0.7 + 0.3 * q;
+        println!("gap {gap}: density gain {gain:.2} (Q = {q:.1}, (1 - m) + m Q = {want:.2})");
+        assert!(gain > last, "the gain grows as the gap closes");
+        // the nodes straddling the contact sit inside the kernel's core
+        // only once it is wider than the node spacing: within 20% there
+        if gap >= 0.005 {
+            assert!(
+                (gain - want).abs() < 0.2 * want,
+                "gain {gain} against {want}"
+            );
+        }
+        last = gain;
+    }
+    let both = base
+        .clone()
+        .with_ray_clustering(0.6)
+        .unwrap()
+        .with_contact_clustering(0.3)
+        .unwrap();
+    for x_o in [[1e-4, -2e-4], [0.4, 0.3], [0.998 * 0.6, 0.998 * 0.8]] {
+        for mesh in [&m, &both] {
+            assert_node_velocities_match_fd(mesh, x_o, [0.7, -1.3]);
+            assert_quadrature_mesh_map_matches_fd(mesh, x_o, [0.7, -1.3]);
+        }
+    }
+    // exactly at the centre: the limit (no division by |x_o|), continuous
+    // with a point next to it
+    for a in [0, 5, 40] {
+        let (p0, g0) = both.node_angle_at([0.0, 0.0], a);
+        let (p1, g1) = both.node_angle_at([1e-9, 0.0], a);
+        assert!((p0 - p1).abs() < 1e-8, "node {a}: {p0} against {p1}");
+        assert!((g0[0] - g1[0]).abs() < 1e-6 && (g0[1] - g1[1]).abs() < 1e-6);
+    }
+    let (q, _) = gauss_legendre(6);
+    let mut pts = q.clone();
+    pts.extend_from_slice(&[-1.0, 1.0]);
+    for gap in [1e-2, 1e-3, 1e-4] {
+        for dir in [0.3_f64, 2.0, -2.5] {
+            let x_o = [(1.0 - gap) * dir.cos(), (1.0 - gap) * dir.sin()];
+            let j = both.min_jacobian(x_o, &pts);
+            assert!(j > 0.0, "gap {gap} at {x_o:?}: min det J = {j}");
+        }
+    }
+    // the circle only, and within range
+    assert!(base.clone().with_contact_clustering(0.9).is_err());
+    let e = Mesh::new(Container::PAPER_ELLIPSE, 1.0, 3, 24, 4, 1.0).unwrap();
+    assert!(e.with_contact_clustering(0.3).is_err());
 }
