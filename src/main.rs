@@ -20,7 +20,15 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::from(1)
+            // a malformed --set is a bad command line (exit 2, as clap's
+            // own parse errors); every other failure is 1
+            let bad_override = e.chain().any(|c| {
+                matches!(
+                    c.downcast_ref::<activenem_schemas::scenario::ScenarioError>(),
+                    Some(activenem_schemas::scenario::ScenarioError::BadOverride { .. })
+                )
+            });
+            ExitCode::from(if bad_override { 2 } else { 1 })
         }
     }
 }

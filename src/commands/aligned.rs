@@ -83,10 +83,13 @@ fn parse_offsets(spec: &str, max: f64) -> anyhow::Result<Vec<f64>> {
     if start < 0.0 || stop >= max {
         bail!("--ro {spec}: {allowed}");
     }
-    let n = ((stop - start) / step + 1e-9).floor() as usize + 1;
-    if n > 10_000 {
-        bail!("--ro {spec}: {n} offsets; at most 10000");
+    // the count as a float first: a tiny STEP gives more offsets than a
+    // usize holds
+    let count = ((stop - start) / step + 1e-9).floor() + 1.0;
+    if count > 10_000.0 {
+        bail!("--ro {spec}: {count:.3e} offsets; at most 10000");
     }
+    let n = count as usize;
     Ok((0..n).map(|i| start + step * i as f64).collect())
 }
 

@@ -150,6 +150,34 @@ fn check_accepts_every_shipped_scenario() {
     assert_eq!(embedded, String::from_utf8(shipped.stdout).unwrap());
 }
 
+/// A malformed `--set` (no `=`, or an empty key) is a bad command line:
+/// exit 2, as for clap's own parse errors, with the argument named; a
+/// well-formed `--set` whose value is out of range stays a bad input (1).
+#[test]
+fn a_malformed_set_is_a_bad_command_line() {
+    let dir = tempfile::tempdir().unwrap();
+    for bad in ["physics.alpha", "=3", "physics.alpha3"] {
+        for cmd in ["check", "sim", "run"] {
+            let o = activenem(&[cmd, "--set", bad], dir.path());
+            assert_eq!(
+                o.status.code(),
+                Some(2),
+                "{cmd} --set {bad}: {}",
+                stderr(&o)
+            );
+            assert!(
+                stderr(&o).contains(&format!("--set {bad}")),
+                "{}",
+                stderr(&o)
+            );
+        }
+    }
+    let o = activenem(&["check", "--set", "physics.alpha=1e9"], dir.path());
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    // nothing was written by the refused commands
+    assert!(!dir.path().join("out").exists());
+}
+
 #[test]
 fn stages_not_built_yet_say_so_and_exit_3() {
     let dir = tempfile::tempdir().unwrap();
@@ -312,6 +340,8 @@ fn aligned_prints_the_force_curve_r_eq_and_its_stability_and_plots_it() {
         ("0.83:0.92:-0.01", "STEP must be > 0"),
         ("-0.1:0.5:0.1", "[0, 1)"),
         ("0.83-0.92", "is not a number"),
+        // a STEP so small that the count overflows a usize
+        ("0.83:0.92:1e-300", "at most 10000"),
     ] {
         let o = activenem(&["aligned", &format!("--ro={ro}")], dir.path());
         assert_eq!(o.status.code(), Some(1), "{ro}");

@@ -176,14 +176,15 @@ fn sweep_local_grid_completes_and_a_rerun_skips_finished_runs() {
 #[test]
 fn sweep_point_failing_at_run_time_fails_alone_and_is_retried() {
     let tmp = tempfile::tempdir().unwrap();
-    // min_gap = 0.9 is a valid value, but the object starts 0.7 from the
-    // wall: that run stops at its first step, the other three finish
+    // zeta = 100 is a valid value, but its explicit alignment term is
+    // unstable at dt = 0.05: that run stops on the nodal lam1 guard within
+    // a few steps, the other three finish
     let file = smoke_sweep(
         tmp.path(),
         "gap",
         "",
         "[[axis]]\nkey = \"physics.alpha\"\nvalues = [4.8, 5.0]\n\
-         [[axis]]\nkey = \"run.stop.min_gap\"\nvalues = [0.005, 0.9]\n",
+         [[axis]]\nkey = \"physics.zeta\"\nvalues = [0.7, 100.0]\n",
     );
     let out = tmp.path().join("gap");
     let args = ["sweep", file.to_str().unwrap(), "-o", out.to_str().unwrap()];
@@ -191,10 +192,10 @@ fn sweep_point_failing_at_run_time_fails_alone_and_is_retried() {
     assert_eq!(o.status.code(), Some(1), "{}\n{}", stdout(&o), stderr(&o));
     let rows = manifest(&out);
     for r in &rows {
-        if num(r, "run.stop.min_gap") == 0.9 {
+        if num(r, "physics.zeta") == 100.0 {
             assert_eq!(get(r, "status"), "failed", "{r:?}");
             assert!(
-                get(r, "error").contains("the object reached the wall"),
+                get(r, "error").contains("the discrete D left the physical set"),
                 "{r:?}"
             );
         } else {
@@ -203,7 +204,11 @@ fn sweep_point_failing_at_run_time_fails_alone_and_is_retried() {
     }
     let o = activenem(&["sweep", "status", out.to_str().unwrap()], tmp.path());
     assert!(stdout(&o).contains("2 done, 2 failed"), "{}", stdout(&o));
-    assert!(stdout(&o).contains("reached the wall"), "{}", stdout(&o));
+    assert!(
+        stdout(&o).contains("left the physical set"),
+        "{}",
+        stdout(&o)
+    );
     // a rerun retries the failed ones only
     let o = activenem(&args, tmp.path());
     assert_eq!(o.status.code(), Some(1));
@@ -213,7 +218,7 @@ fn sweep_point_failing_at_run_time_fails_alone_and_is_retried() {
         stdout(&o)
     );
     for r in manifest(&out) {
-        let want = if num(&r, "run.stop.min_gap") == 0.9 {
+        let want = if num(&r, "physics.zeta") == 100.0 {
             "2"
         } else {
             "1"

@@ -370,6 +370,19 @@ impl Scenario {
             &Range::closed(0.0, 1e9),
         )?;
         check("run.stop.min_gap", r.stop.min_gap, &Range::positive(1.0))?;
+        // sim stops at step 0 on a start closer to the wall than min_gap:
+        // say so here
+        if gap < r.stop.min_gap {
+            return Err(out_of_range(
+                "geometry.object_centre",
+                format!("[{}, {}]", g.object_centre[0], g.object_centre[1]),
+                &format!(
+                    "the gap to the wall ({gap:.3e}) is below run.stop.min_gap = {}, so the run would stop at its first step",
+                    r.stop.min_gap
+                ),
+                "centres with a gap of at least run.stop.min_gap (or a smaller run.stop.min_gap)",
+            ));
+        }
         // Times the run counts in steps: whole numbers of steps (a rounded
         // one would end or write at another time than the one asked for),
         // and a bounded number of them.

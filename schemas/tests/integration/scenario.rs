@@ -298,6 +298,21 @@ fn object_must_start_strictly_inside_the_container() {
         &["geometry.object_centre"],
     );
     parse("[geometry]\nobject_centre = [0.99, 0.0]\n", &[]).unwrap();
+    // inside, but closer to the wall than run.stop.min_gap (0.005): sim
+    // would stop at step 0, so check says so
+    rejects(
+        "[geometry]\nobject_centre = [0.998, 0.0]\n",
+        &[],
+        &[
+            "geometry.object_centre = [0.998, 0]",
+            "run.stop.min_gap = 0.005",
+        ],
+    );
+    parse(
+        "[geometry]\nobject_centre = [0.998, 0.0]\n[run.stop]\nmin_gap = 1e-3\n",
+        &[],
+    )
+    .unwrap();
     // ellipse 2.2 x 1.8: along y the limit is 0.8, along x 1.2 (minus the curvature effect)
     let ellipse = "[geometry]\ncontainer = \"ellipse\"\nsemi_axes = [2.2, 1.8]\n";
     parse(&format!("{ellipse}object_centre = [0.0, 0.79]\n"), &[]).unwrap();
