@@ -247,8 +247,19 @@ impl Figure for ChargeFigure<'_> {
                 .map_err(s)?;
             for (i, (label, v)) in curves.iter().enumerate() {
                 let c = palette(i);
+                // charges and counts hold between frames: a step plot, each
+                // segment drawn alone (a thick polyline's miter joins spike
+                // far past the data where a count flips up and back)
+                let pts = pick(v);
+                let steps = pts.windows(2).flat_map(|w| {
+                    let (a, b) = (w[0], w[1]);
+                    [
+                        PathElement::new(vec![a, (b.0, a.1)], c.stroke_width(2)),
+                        PathElement::new(vec![(b.0, a.1), b], c.stroke_width(2)),
+                    ]
+                });
                 chart
-                    .draw_series(LineSeries::new(pick(v), c.stroke_width(2)))
+                    .draw_series(steps)
                     .map_err(s)?
                     .label(*label)
                     .legend(move |(x, y)| {
