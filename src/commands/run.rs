@@ -10,8 +10,9 @@ pub struct RunArgs {
     /// Scenario file (TOML) [default: the embedded default scenario, see
     /// `activenem check`].
     pub scenario: Option<PathBuf>,
-    /// Run folder [default: out/<scenario name>]. It receives scenario.toml
-    /// (resolved), run.mcap, the Parquet tables and report.md.
+    /// Run folder [default: <output.directory>/<scenario name>, with the
+    /// scenario's output.directory defaulting to out]. It receives
+    /// scenario.toml (resolved), run.mcap, the Parquet tables and report.md.
     #[arg(short, long, value_name = "DIR")]
     pub output: Option<PathBuf>,
     /// Replace an existing run in the run folder (otherwise refused, so
@@ -26,10 +27,7 @@ pub struct RunArgs {
 /// built so far.
 pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
     let scenario = sim::load_scenario(args.scenario.as_deref(), &args.scenario_args.sets, None)?;
-    let dir = args
-        .output
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
+    let dir = args.output.clone().unwrap_or_else(|| scenario.run_folder());
     let _lock = sim::FolderLock::take(&dir)?;
     sim::refuse_to_replace(&dir, args.force)?;
     let d = &scenario.discretisation;

@@ -18,7 +18,9 @@ pub struct SimArgs {
     /// Scenario file (TOML) [default: the embedded default; with --resume,
     /// the scenario recorded in the file].
     pub scenario: Option<PathBuf>,
-    /// Run folder [default: out/<scenario name>, or the resumed file's folder].
+    /// Run folder [default: <output.directory>/<scenario name>, with the
+    /// scenario's output.directory defaulting to out; with --resume, the
+    /// resumed file's folder].
     #[arg(short, long, value_name = "DIR")]
     pub output: Option<PathBuf>,
     /// Continue the run recorded in RUN.MCAP from its last checkpoint; the
@@ -264,7 +266,7 @@ pub fn sim(args: SimArgs) -> anyhow::Result<ExitCode> {
         (None, Some(p)) => p
             .parent()
             .map_or_else(|| PathBuf::from("."), Path::to_path_buf),
-        (None, None) => PathBuf::from("out").join(&scenario.name),
+        (None, None) => scenario.run_folder(),
     };
     let _lock = FolderLock::take(&dir)?;
     if resume.is_none() {

@@ -178,6 +178,40 @@ fn a_malformed_set_is_a_bad_command_line() {
     assert!(!dir.path().join("out").exists());
 }
 
+/// `output.directory` is the folder of the run folders: with no `-o`,
+/// `sim` writes `<output.directory>/<name>/run.mcap`; `-o` names the run
+/// folder itself and wins; an empty directory is refused, naming the key.
+#[test]
+fn output_directory_holds_the_run_folders() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = scenarios().join("circle_fixed_point_smoke.toml");
+    let sim = |extra: &[&str]| {
+        let mut args = vec![
+            "sim",
+            scene.to_str().unwrap(),
+            "--set",
+            "output.directory=\"runs/here\"",
+            "--set",
+            "run.t_end=0.5",
+        ];
+        args.extend_from_slice(extra);
+        let o = activenem(&args, dir.path());
+        assert!(o.status.success(), "{}", stderr(&o));
+    };
+    sim(&[]);
+    assert!(
+        dir.path()
+            .join("runs/here/circle_fixed_point_smoke/run.mcap")
+            .exists()
+    );
+    assert!(!dir.path().join("out").exists());
+    sim(&["-o", "mine"]);
+    assert!(dir.path().join("mine/run.mcap").exists());
+    let o = activenem(&["check", "--set", "output.directory=\" \""], dir.path());
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("output.directory"), "{}", stderr(&o));
+}
+
 #[test]
 fn stages_not_built_yet_say_so_and_exit_3() {
     let dir = tempfile::tempdir().unwrap();
@@ -226,7 +260,7 @@ fn help_documents_every_flag() {
         "--output",
         "--set",
         "--force",
-        "default: out/<scenario name>",
+        "default: <output.directory>/<scenario name>",
     ] {
         assert!(text.contains(flag), "run --help lacks {flag}");
     }

@@ -607,8 +607,18 @@ pub enum Field {
 pub struct Output {
     /// Fields recorded in each frame.
     pub fields: Vec<Field>,
-    /// Output directory (the command line's `-o` wins).
+    /// The folder that holds the run folders: a run goes to
+    /// `<directory>/<name>` unless the command line's `-o` names the run
+    /// folder itself.
     pub directory: String,
+}
+
+impl Scenario {
+    /// The run folder when the command line names none:
+    /// `<output.directory>/<name>`.
+    pub fn run_folder(&self) -> std::path::PathBuf {
+        std::path::Path::new(&self.output.directory).join(&self.name)
+    }
 }
 
 impl Default for Output {

@@ -423,6 +423,14 @@ impl Scenario {
                 "a list of \"d\", \"u\", \"p\" including \"d\"",
             ));
         }
+        if out.directory.trim().is_empty() {
+            return Err(out_of_range(
+                "output.directory",
+                format!("{:?}", out.directory),
+                "is empty",
+                "a folder path (default \"out\")",
+            ));
+        }
         Ok(())
     }
 }
