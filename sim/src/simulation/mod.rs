@@ -215,6 +215,15 @@ impl Simulation {
                 self.stepper.dt()
             )));
         }
+        // the clock is step * dt: a time that is not (NaN, or edited) is a
+        // damaged checkpoint, not a state to continue from
+        let t = c.step as f64 * c.dt;
+        if !c.t.is_finite() || (c.t - t).abs() > 1e-9 * t.abs().max(1.0) {
+            return Err(SimError::Checkpoint(format!(
+                "its time t = {} is not step {} x dt {} = {t}",
+                c.t, c.step, c.dt
+            )));
+        }
         self.stepper.restore(c).map_err(SimError::Checkpoint)
     }
 

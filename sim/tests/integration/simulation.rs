@@ -130,6 +130,14 @@ fn restart_from_a_checkpoint_is_bit_for_bit() {
     ]))
     .unwrap();
     assert!(matches!(other.restore(&ck), Err(SimError::Checkpoint(_))));
+    // and one whose time is not step x dt (NaN, or edited)
+    for t in [f64::NAN, f64::INFINITY, ck.t + 0.5] {
+        let mut bad = ck.clone();
+        bad.t = t;
+        let mut sim = Simulation::new(coarse(&["run.t_end=2"])).unwrap();
+        let err = sim.restore(&bad).unwrap_err().to_string();
+        assert!(err.contains("is not step 20"), "{t}: {err}");
+    }
 }
 
 /// The stored reference observables of the smoke scenes.
