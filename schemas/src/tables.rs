@@ -444,7 +444,8 @@ pub fn write_table<R: TableRow>(
 }
 
 /// Reads a table written by [`write_table`] (or any Parquet file with the
-/// same columns).
+/// same columns); a table of a newer schema version than this build's is
+/// an error, not a guess.
 pub fn read_table<R: TableRow>(path: &Path) -> Result<(Vec<R>, TableMeta), TableError> {
     let file = File::open(path).map_err(|source| TableError::Io {
         path: path.to_path_buf(),
@@ -457,6 +458,16 @@ pub fn read_table<R: TableRow>(path: &Path) -> Result<(Vec<R>, TableMeta), Table
     let builder =
         parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file).map_err(pq)?;
     let meta = TableMeta::from_map(builder.schema().metadata().iter());
+    if meta.schema_version > SCHEMA_VERSION {
+        return Err(TableError::Mismatch {
+            path: path.to_path_buf(),
+            table: R::NAME,
+            message: format!(
+                "written with schema version {}, and this build reads versions up to {SCHEMA_VERSION} (a newer activenem wrote it)",
+                meta.schema_version
+            ),
+        });
+    }
     let reader = builder.build().map_err(pq)?;
     let mut rows = Vec::new();
     for batch in reader {

@@ -211,6 +211,15 @@ fn wrong_corrupt_and_missing_tables_give_clear_errors() {
         &meta(),
     )
     .unwrap();
+    // a table from a newer schema version is refused, naming both versions
+    let mut newer = meta();
+    newer.schema_version = 999;
+    let future = dir.path().join("future.parquet");
+    let rows: Vec<ObjectRow> = read_table(&good).unwrap().0;
+    write_table(&future, &rows, &newer).unwrap();
+    let e = read_table::<ObjectRow>(&future).unwrap_err();
+    assert!(matches!(e, TableError::Mismatch { .. }), "{e}");
+    assert!(e.to_string().contains("schema version 999"), "{e}");
     let bytes = std::fs::read(&good).unwrap();
     for cut in [0, 4, bytes.len() / 2, bytes.len() - 1] {
         std::fs::write(&junk, &bytes[..cut]).unwrap();
