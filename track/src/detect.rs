@@ -105,7 +105,29 @@ pub enum FrameError {
         /// The node.
         node: usize,
     },
+    /// D at a node is not an orientation tensor (an eigenvalue below 0).
+    #[error(
+        "D at node {node} has the eigenvalue lam1 = {lam1:.3e} < 0: not an orientation tensor (the solver never records one below -1e-12)"
+    )]
+    Unphysical {
+        /// The node.
+        node: usize,
+        /// Its smaller eigenvalue.
+        lam1: f64,
+    },
+    /// The frame's time is not after the previous frame's.
+    #[error("time t = {t} does not follow the previous frame's t = {previous}")]
+    TimeNotIncreasing {
+        /// This frame's time.
+        t: f64,
+        /// The previous frame's.
+        previous: f64,
+    },
 }
+
+/// lam1 below which a recorded D is refused (the solver's nodal guard stops
+/// at -1e-12; the margin allows for other writers' rounding).
+pub const LAM1_FLOOR: f64 = -1e-9;
 
 /// Everything found in one frame.
 #[derive(Debug, Clone, Default)]
@@ -188,6 +210,16 @@ impl FrameAnalyzer {
         }
         let mut lam1_max = f64::NEG_INFINITY;
         let mut lam1_min = f64::INFINITY;
+        if let Some(node) = d11
+            .iter()
+            .zip(d12)
+            .position(|(&a, &b)| lam1(a, b) < LAM1_FLOOR)
+        {
+            return Err(FrameError::Unphysical {
+                node,
+                lam1: lam1(d11[node], d12[node]),
+            });
+        }
         for ((t, &a), &b) in self.theta.iter_mut().zip(d11).zip(d12) {
             *t = director_angle(a, b);
             let l = lam1(a, b);

@@ -43,6 +43,8 @@ pub struct FrameTracker {
     obs: Vec<Observation>,
     out: TrackOutput,
     first_defect_row: usize,
+    /// The last frame's time (frames must come in increasing time).
+    last_t: Option<f64>,
 }
 
 impl FrameTracker {
@@ -56,6 +58,7 @@ impl FrameTracker {
             obs: Vec::new(),
             out: TrackOutput::default(),
             first_defect_row: 0,
+            last_t: None,
         }
     }
 
@@ -91,7 +94,13 @@ impl FrameTracker {
         d11: &[f64],
         d12: &[f64],
     ) -> Result<(), FrameError> {
+        if let Some(previous) = self.last_t
+            && (t.is_nan() || t <= previous)
+        {
+            return Err(FrameError::TimeNotIncreasing { t, previous });
+        }
         self.analyzer.analyze(x, y, d11, d12)?;
+        self.last_t = Some(t);
         let found = self.analyzer.result();
         let topo = self.analyzer.topology();
         let ch = found.charges;

@@ -218,6 +218,7 @@ fn bad_frames_are_errors() {
         a.analyze(&x[1..], &y, &d11, &d12),
         Err(FrameError::Length { name: "x", .. })
     ));
+    let good = d12.clone();
     d12[5] = f64::NAN;
     assert_eq!(
         a.analyze(&x, &y, &d11, &d12).unwrap_err(),
@@ -226,4 +227,25 @@ fn bad_frames_are_errors() {
             node: 5
         }
     );
+    // a D with a negative eigenvalue is not an orientation tensor
+    let mut bad11 = d11.clone();
+    bad11[7] = 1.2;
+    let mut d12 = good.clone();
+    d12[7] = 0.0;
+    let e = a.analyze(&x, &y, &bad11, &d12).unwrap_err();
+    assert!(
+        matches!(e, FrameError::Unphysical { node: 7, lam1 } if (lam1 + 0.2).abs() < 1e-12),
+        "{e}"
+    );
+    // frames must come in increasing time
+    let topo = MeshTopology::o_grid(3, 8, 2);
+    let mut ft = activenem_track::FrameTracker::new(topo, &activenem_track::TrackParams::default());
+    ft.push(0, 1.0, (0.0, 0.0), &x, &y, &d11, &good).unwrap();
+    for t in [1.0, 0.5, f64::NAN] {
+        let e = ft.push(1, t, (0.0, 0.0), &x, &y, &d11, &good).unwrap_err();
+        assert!(
+            matches!(e, FrameError::TimeNotIncreasing { previous: 1.0, .. }),
+            "{t}: {e}"
+        );
+    }
 }
