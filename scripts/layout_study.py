@@ -7,8 +7,9 @@ element sampled on 21 x 21 points), not the nodal maximum.
 
     python3 scripts/layout_study.py [--activenem PATH] [--out DIR] [NAME ...]
 
-With no NAME every layout runs (the reference first: k = 4 on 64 x 12,
-~3 min here; the others 10 to 50 s each). Needs mcap, mcap-protobuf-support
+With no NAME every layout but `k5_64x12` runs (the reference first: k = 4
+on 64 x 12, ~3 min here; the others 10 to 50 s each); `k5_64x12`, the
+reference's own check, is run only when named. Needs mcap, mcap-protobuf-support
 and numpy (pip install mcap mcap-protobuf-support numpy).
 """
 import argparse
@@ -28,6 +29,8 @@ D = "discretisation"
 # name: (k, n_theta, n_r, grading, ray clustering, contact clustering)
 LAYOUTS = {
     "reference": (4, 64, 12, 1.0, 0.5, 0.0),
+    # the reference's own check: k = 5 on the same mesh (~15 min here)
+    "k5_64x12": (5, 64, 12, 1.0, 0.5, 0.0),
     "24x4": (3, 24, 4, 2.0, 0.0, 0.0),
     "48x4": (3, 48, 4, 2.0, 0.0, 0.0),
     "24x8": (3, 24, 8, 1.0, 0.0, 0.0),
@@ -90,7 +93,7 @@ def main() -> None:
     ap.add_argument("--out", default="out/layout_study")
     ap.add_argument("names", nargs="*", help=f"layouts (default all): {', '.join(LAYOUTS)}")
     a = ap.parse_args()
-    names = a.names or list(LAYOUTS)
+    names = a.names or [n for n in LAYOUTS if n != "k5_64x12"]
     if "reference" not in names:
         names = ["reference"] + names
     results = {}

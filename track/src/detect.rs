@@ -115,8 +115,10 @@ pub enum FrameError {
         /// Its smaller eigenvalue.
         lam1: f64,
     },
-    /// The frame's time is not after the previous frame's.
-    #[error("time t = {t} does not follow the previous frame's t = {previous}")]
+    /// The frame's time is not after the previous frame's (or is NaN).
+    #[error(
+        "time t = {t} is not after the previous frame's t = {previous} (-inf before the first)"
+    )]
     TimeNotIncreasing {
         /// This frame's time.
         t: f64,
@@ -209,22 +211,20 @@ impl FrameAnalyzer {
             }
         }
         let mut lam1_max = f64::NEG_INFINITY;
-        let mut lam1_min = f64::INFINITY;
-        if let Some(node) = d11
-            .iter()
-            .zip(d12)
-            .position(|(&a, &b)| lam1(a, b) < LAM1_FLOOR)
-        {
-            return Err(FrameError::Unphysical {
-                node,
-                lam1: lam1(d11[node], d12[node]),
-            });
-        }
-        for ((t, &a), &b) in self.theta.iter_mut().zip(d11).zip(d12) {
+        let (mut lam1_min, mut worst) = (f64::INFINITY, 0);
+        for (node, ((t, &a), &b)) in self.theta.iter_mut().zip(d11).zip(d12).enumerate() {
             *t = director_angle(a, b);
             let l = lam1(a, b);
             lam1_max = lam1_max.max(l);
-            lam1_min = lam1_min.min(l);
+            if l < lam1_min {
+                (lam1_min, worst) = (l, node);
+            }
+        }
+        if lam1_min < LAM1_FLOOR {
+            return Err(FrameError::Unphysical {
+                node: worst,
+                lam1: lam1_min,
+            });
         }
         let r = &mut self.result;
         r.defects.clear();

@@ -43,8 +43,9 @@ pub struct FrameTracker {
     obs: Vec<Observation>,
     out: TrackOutput,
     first_defect_row: usize,
-    /// The last frame's time (frames must come in increasing time).
-    last_t: Option<f64>,
+    /// The last frame's time (-inf before the first): frames must come in
+    /// increasing time.
+    last_t: f64,
 }
 
 impl FrameTracker {
@@ -58,7 +59,7 @@ impl FrameTracker {
             obs: Vec::new(),
             out: TrackOutput::default(),
             first_defect_row: 0,
-            last_t: None,
+            last_t: f64::NEG_INFINITY,
         }
     }
 
@@ -94,13 +95,14 @@ impl FrameTracker {
         d11: &[f64],
         d12: &[f64],
     ) -> Result<(), FrameError> {
-        if let Some(previous) = self.last_t
-            && (t.is_nan() || t <= previous)
-        {
-            return Err(FrameError::TimeNotIncreasing { t, previous });
+        if t.is_nan() || t <= self.last_t {
+            return Err(FrameError::TimeNotIncreasing {
+                t,
+                previous: self.last_t,
+            });
         }
         self.analyzer.analyze(x, y, d11, d12)?;
-        self.last_t = Some(t);
+        self.last_t = t;
         let found = self.analyzer.result();
         let topo = self.analyzer.topology();
         let ch = found.charges;

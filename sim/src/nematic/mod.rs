@@ -102,7 +102,22 @@ pub enum Dips {
 pub const NODE_LAM1_TOL: f64 = -1e-12;
 
 /// `lam1` below which the closure rejects a point (its rounding tolerance).
-const POINT_LAM1_TOL: f64 = -1e-13;
+pub const POINT_LAM1_TOL: f64 = -1e-13;
+
+/// `lam1 = 1/2 - |D - I/2|` of `D = (d11, d12)` (below 0 outside the
+/// physical set).
+#[inline]
+pub fn lam1_of(d11: f64, d12: f64) -> f64 {
+    0.5 - (d11 - 0.5).hypot(d12)
+}
+
+/// The nearest physical `D` to one outside the set (`lam1 < 0`): `D - I/2`
+/// scaled to radius 1/2, so `lam1 = 0` with the same director.
+#[inline]
+pub fn project_onto_physical(d11: f64, d12: f64) -> (f64, f64) {
+    let f = 0.5 / (d11 - 0.5).hypot(d12);
+    (0.5 + (d11 - 0.5) * f, d12 * f)
+}
 
 impl QuadFields {
     /// Buffers for `n` quadrature points, warm starts at `b0`.
@@ -187,21 +202,17 @@ pub fn closure_at_quadrature<C: Closure + Sync + ?Sized>(
                 gd[4 * q + 1] = gq[3] * a11 + gq[5] * b11;
                 gd[4 * q + 2] = gq[2] * a12 + gq[4] * b12;
                 gd[4 * q + 3] = gq[3] * a12 + gq[5] * b12;
-                let r = (v11 - 0.5).hypot(v12);
-                lq[q] = 0.5 - r;
-                let (mut e11, mut e12) = (v11, v12);
-                if lq[q] < POINT_LAM1_TOL
+                lq[q] = lam1_of(v11, v12);
+                let (e11, e12) = if lq[q] < POINT_LAM1_TOL
                     && dips == Dips::Project
-                    && conn.iter().all(|&n| {
-                        let n = n as usize;
-                        0.5 - (d11[n] - 0.5).hypot(d12[n]) >= NODE_LAM1_TOL
-                    })
+                    && conn
+                        .iter()
+                        .all(|&n| lam1_of(d11[n as usize], d12[n as usize]) >= NODE_LAM1_TOL)
                 {
-                    // the nearest physical D: same director, lam1 = 0
-                    let f = 0.5 / r;
-                    e11 = 0.5 + (v11 - 0.5) * f;
-                    e12 = v12 * f;
-                }
+                    project_onto_physical(v11, v12)
+                } else {
+                    (v11, v12)
+                };
                 let m = closure
                     .eval(e11, e12, b[q])
                     .map_err(|error| ClosureAtPoint {
@@ -269,7 +280,7 @@ pub fn lam1_range(d11: &[f64], d12: &[f64]) -> (f64, f64) {
     let mut lo = f64::INFINITY;
     let mut hi = f64::NEG_INFINITY;
     for (&a, &b) in d11.iter().zip(d12) {
-        let l = 0.5 - (a - 0.5).hypot(b);
+        let l = lam1_of(a, b);
         lo = lo.min(l);
         hi = hi.max(l);
     }

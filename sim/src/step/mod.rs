@@ -18,8 +18,8 @@ use crate::geometry::Vec2;
 use crate::linalg::extrapolate;
 use crate::mesh::Mesh;
 use crate::nematic::{
-    DOperator, Dips, NODE_LAM1_TOL, NematicParams, QuadFields, QuadGeometry, active_stress,
-    closure_at_quadrature, lam1_range, point_rhs,
+    DOperator, Dips, NODE_LAM1_TOL, NematicParams, POINT_LAM1_TOL, QuadFields, QuadGeometry,
+    active_stress, closure_at_quadrature, lam1_of, lam1_range, point_rhs, project_onto_physical,
 };
 use crate::stokes::{Forcing, ObjectLoads, RigidDof, StokesError, StokesSolver};
 use std::time::Instant;
@@ -47,16 +47,13 @@ impl Default for NodeProjections {
 /// guard's rounding tolerance [`NODE_LAM1_TOL`]) onto the physical set:
 /// `D - I/2` scaled to radius 1/2 (lam1 = 0, the same director). Nodes
 /// further below are left for the nodal guard. A bound-preserving step
-/// that acts only where the discrete solution leaves the set: in a resolved
-/// run it never acts (each frame's diagnostics count the projected nodes).
+/// that acts only where the discrete solution leaves the set (each frame's
+/// diagnostics count the projected nodes).
 pub fn project_nodes(d11: &mut [f64], d12: &mut [f64], limit: f64, stats: &mut NodeProjections) {
     for (a, b) in d11.iter_mut().zip(d12.iter_mut()) {
-        let r = (*a - 0.5).hypot(*b);
-        let lam1 = 0.5 - r;
+        let lam1 = lam1_of(*a, *b);
         if lam1 < NODE_LAM1_TOL && lam1 >= -limit {
-            let f = 0.5 / r;
-            *a = 0.5 + (*a - 0.5) * f;
-            *b *= f;
+            (*a, *b) = project_onto_physical(*a, *b);
             stats.count += 1;
             stats.deepest = stats.deepest.min(lam1);
         }
@@ -525,6 +522,16 @@ impl Stepper {
         &self.mesh
     }
 
+    /// Distances of the point `(x, y)` from the object's surface and from
+    /// the wall (along the ray from the object centre), for error messages.
+    fn distances(&self, x: f64, y: f64) -> (f64, f64) {
+        let x_o = self.state.x_o;
+        let (dx, dy) = (x - x_o[0], y - x_o[1]);
+        let rho = dx.hypot(dy);
+        let wall = self.mesh.container.ray_distance(x_o, [dx / rho, dy / rho]);
+        (rho - self.mesh.radius, wall - rho)
+    }
+
     /// The node projections since the last call, and resets them.
     pub fn take_node_projections(&mut self) -> NodeProjections {
         std::mem::take(&mut self.node_projections)
@@ -637,7 +644,7 @@ impl Stepper {
         let (lam1_min, lam1_max) = lam1_range(d11, d12);
         if lam1_min.is_nan() || lam1_min < NODE_LAM1_TOL || !lam1_max.is_finite() {
             // the worst node (NaN first), for the message
-            let lam = |g: usize| 0.5 - (d11[g] - 0.5).hypot(d12[g]);
+            let lam = |g: usize| lam1_of(d11[g], d12[g]);
             let g = (0..n)
                 .min_by(|&a, &b| {
                     let (la, lb) = (lam(a), lam(b));
@@ -648,15 +655,13 @@ impl Stepper {
             let x_o = self.state.x_o;
             let (xs, ys) = self.mesh.node_positions(x_o);
             let (x, y) = (xs[g], ys[g]);
-            let (dx, dy) = (x - x_o[0], y - x_o[1]);
-            let rho = dx.hypot(dy);
-            let wall = self.mesh.container.ray_distance(x_o, [dx / rho, dy / rho]);
+            let (from_object, from_wall) = self.distances(x, y);
             return Err(StepError::Unphysical {
                 lam1: lam(g),
                 x,
                 y,
-                from_object: rho - self.mesh.radius,
-                from_wall: wall - rho,
+                from_object,
+                from_wall,
             });
         }
         let mut t0 = Instant::now();
@@ -679,16 +684,13 @@ impl Stepper {
             &mut self.fields,
         )
         .map_err(|f| {
-            let x_o = self.state.x_o;
-            let (dx, dy) = (f.x - x_o[0], f.y - x_o[1]);
-            let rho = dx.hypot(dy);
-            let wall = self.mesh.container.ray_distance(x_o, [dx / rho, dy / rho]);
+            let (from_object, from_wall) = self.distances(f.x, f.y);
             StepError::Closure {
                 error: f.error,
                 x: f.x,
                 y: f.y,
-                from_object: rho - self.mesh.radius,
-                from_wall: wall - rho,
+                from_object,
+                from_wall,
             }
         })?;
         active_stress(&self.fields, p.alpha, p.beta, p.zeta, &mut self.sigma);
@@ -733,7 +735,7 @@ impl Stepper {
         let lq = &self.fields.lam1;
         let lam1_min_quadrature = lq.iter().copied().fold(f64::INFINITY, f64::min);
         let projected_points = if self.dips == Dips::Project {
-            lq.iter().filter(|&&l| l < -1e-13).count() as u32
+            lq.iter().filter(|&&l| l < POINT_LAM1_TOL).count() as u32
         } else {
             0
         };
