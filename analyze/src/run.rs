@@ -8,7 +8,8 @@ use crate::read::{RunTables, read_run};
 use crate::report::write_report;
 use crate::study::{dependence_charts, varying_parameters};
 use activenem_schemas::scenario::Scenario;
-use activenem_schemas::tables::{SummaryRow, TableMeta, write_table};
+use activenem_schemas::staged::Staged;
+use activenem_schemas::tables::{SummaryRow, TableMeta, write_table_staged};
 use std::path::{Path, PathBuf};
 
 /// One analysed run folder.
@@ -274,7 +275,9 @@ pub fn analyze_runs(
             .collect::<Vec<_>>()
             .join("\n"),
     ));
-    write_table(&summary_path, &rows, &meta)?;
+    // the summary and the report replace the old ones together
+    let mut staged = Staged::new();
+    write_table_staged(&mut staged, &summary_path, &rows, &meta)?;
 
     let report = AnalyzeReport {
         rows,
@@ -285,6 +288,11 @@ pub fn analyze_runs(
         study_plots,
     };
     let text = write_report(&report, out_dir, params);
-    std::fs::write(&report.report_path, text).map_err(io_err(&report.report_path))?;
+    staged
+        .write(&report.report_path, text.as_bytes())
+        .map_err(io_err(&report.report_path))?;
+    staged
+        .commit()
+        .map_err(|(path, source)| AnalyzeError::Io { path, source })?;
     Ok(report)
 }

@@ -9,6 +9,7 @@
 pub mod mesh;
 pub mod recording;
 pub mod scenario;
+pub mod staged;
 pub mod tables;
 
 /// Version of the recorded data contracts (MCAP messages and Parquet tables).

@@ -175,7 +175,7 @@ impl RecordingWriter {
         })?;
         let mcap_err = |e: mcap::McapError| RecordingError::Mcap {
             path: path.to_path_buf(),
-            message: e.to_string(),
+            message: with_causes(&e),
         };
         let mut writer = mcap::WriteOptions::new()
             .profile(PROFILE)
@@ -220,7 +220,7 @@ impl RecordingWriter {
     fn mcap_err(&self, e: mcap::McapError) -> RecordingError {
         RecordingError::Mcap {
             path: self.path.clone(),
-            message: e.to_string(),
+            message: with_causes(&e),
         }
     }
 
@@ -508,6 +508,22 @@ impl Recording {
                 Some(r)
             })
     }
+}
+
+/// An error's message followed by its causes (the mcap crate's I/O errors
+/// keep "No space left on device" in the source, not in the message).
+fn with_causes(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        let more = c.to_string();
+        if !text.contains(&more) {
+            text.push_str(": ");
+            text.push_str(&more);
+        }
+        cause = c.source();
+    }
+    text
 }
 
 enum ScanError {

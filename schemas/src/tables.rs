@@ -8,6 +8,7 @@
 //! leaves half a table where a good one was.
 
 use crate::SCHEMA_VERSION;
+use crate::staged::Staged;
 use arrow_array::{
     Array, ArrayRef, BooleanArray, Float64Array, Int64Array, RecordBatch, StringArray, UInt32Array,
     UInt64Array,
@@ -32,6 +33,15 @@ pub enum TableError {
     /// Not a readable Parquet file.
     #[error("{path}: not a readable Parquet table ({message})")]
     Parquet {
+        /// The file.
+        path: PathBuf,
+        /// Details.
+        message: String,
+    },
+    /// The table could not be written (a full disk, say); the file it
+    /// would have replaced is as it was.
+    #[error("{path}: writing the table failed, the old file is untouched ({message})")]
+    Write {
         /// The file.
         path: PathBuf,
         /// Details.
@@ -418,28 +428,45 @@ pub fn write_table<R: TableRow>(
     rows: &[R],
     meta: &TableMeta,
 ) -> Result<(), TableError> {
+    let mut staged = Staged::new();
+    write_table_staged(&mut staged, path, rows, meta)?;
+    staged
+        .commit()
+        .map_err(|(path, source)| TableError::Io { path, source })
+}
+
+/// Writes the table to `path`'s temporary name in `staged`: it replaces
+/// `path` when the set is committed, together with the set's other files
+/// (a failure part way leaves every table as it was and removes the
+/// temporary files).
+pub fn write_table_staged<R: TableRow>(
+    staged: &mut Staged,
+    path: &Path,
+    rows: &[R],
+    meta: &TableMeta,
+) -> Result<(), TableError> {
     let batch = R::to_batch(rows);
     let schema = Arc::new(R::schema().with_metadata(meta.to_map()));
     let batch = batch
         .with_schema(schema.clone())
         .expect("same fields, metadata added");
-    let tmp = path.with_extension("parquet.tmp");
-    let io = |source| TableError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    let pq = |e: parquet::errors::ParquetError| TableError::Parquet {
+    let io = |e: std::io::Error| TableError::Write {
         path: path.to_path_buf(),
         message: e.to_string(),
     };
+    let pq = |e: parquet::errors::ParquetError| TableError::Write {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    let tmp = staged.stage(path);
     let file = File::create(&tmp).map_err(io)?;
     let props = parquet::file::properties::WriterProperties::builder()
         .set_compression(parquet::basic::Compression::ZSTD(Default::default()))
         .build();
     let mut writer = parquet::arrow::ArrowWriter::try_new(file, schema, Some(props)).map_err(pq)?;
     writer.write(&batch).map_err(pq)?;
-    writer.close().map_err(pq)?;
-    std::fs::rename(&tmp, path).map_err(io)?;
+    let file = writer.into_inner().map_err(pq)?;
+    file.sync_all().map_err(io)?;
     Ok(())
 }
 

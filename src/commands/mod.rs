@@ -5,6 +5,7 @@ mod bench;
 mod check;
 mod closure;
 mod run;
+mod safety;
 mod sim;
 mod stages;
 mod sweep;

@@ -1,7 +1,7 @@
 //! `activenem run`: every stage on one scenario, into one run folder.
 
-use super::{ScenarioArgs, sim};
-use std::path::PathBuf;
+use super::{ScenarioArgs, safety, sim};
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// Arguments of `activenem run`.
@@ -28,7 +28,7 @@ pub struct RunArgs {
 pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
     let scenario = sim::load_scenario(args.scenario.as_deref(), &args.scenario_args.sets, None)?;
     let dir = args.output.clone().unwrap_or_else(|| scenario.run_folder());
-    let _lock = sim::FolderLock::take(&dir)?;
+    let _lock = safety::FolderLock::take(&dir)?;
     sim::refuse_to_replace(&dir, args.force)?;
     let d = &scenario.discretisation;
     println!("run folder: {}", dir.display());
@@ -52,17 +52,31 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         return Ok(sim::exit_code(report.ending));
     }
     let start = std::time::Instant::now();
-    let summary = activenem_track::track_recording(
+    let stop = safety::interrupt_flag();
+    let summary = match activenem_track::track_recording_until(
         &report.mcap,
         &dir,
         &activenem_track::TrackParams::default(),
-    )?;
+        &stop,
+    ) {
+        Err(e @ activenem_track::TrackError::Interrupted { .. }) => {
+            return Ok(interrupted_after_sim(&dir, &report.mcap, &e.to_string()));
+        }
+        r => r?,
+    };
     println!(
         "  track    done       object, defects, tracks, events tables ({:.1} s)",
         start.elapsed().as_secs_f64()
     );
     for line in summary.to_string().lines() {
         println!("             {line}");
+    }
+    if safety::interrupted() {
+        return Ok(interrupted_after_sim(
+            &dir,
+            &report.mcap,
+            "interrupted after track (its tables are complete); analyze did not run",
+        ));
     }
     let start = std::time::Instant::now();
     let analysis = activenem_analyze::analyze_runs(
@@ -78,6 +92,13 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
     );
     for r in &analysis.rows {
         println!("             outcome: {} ({})", r.label, r.evidence);
+    }
+    if safety::interrupted() {
+        // analyze has no long loop to poll: its outputs are complete
+        println!("  interrupted: every stage had finished");
+        return Ok(sim::exit_code(
+            activenem_sim::simulation::Ending::Interrupted,
+        ));
     }
     for run in &analysis.runs {
         let (Some(scenario), Some(a)) = (&run.tables.scenario, run.analyses.last()) else {
@@ -102,4 +123,18 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         }
     }
     Ok(sim::exit_code(report.ending))
+}
+
+/// What `run` says and returns when Ctrl-C or SIGTERM arrives after the
+/// simulation finished: the recording is complete and the remaining stages
+/// can be run by hand; exit 130.
+fn interrupted_after_sim(dir: &Path, mcap: &Path, what: &str) -> ExitCode {
+    println!("  interrupted: {what}");
+    println!(
+        "  {} is complete; finish with `activenem track {}` and `activenem analyze {}`",
+        mcap.display(),
+        mcap.display(),
+        dir.display()
+    );
+    sim::exit_code(activenem_sim::simulation::Ending::Interrupted)
 }

@@ -2,15 +2,16 @@
 //! bar, Ctrl-C and SIGTERM handling (checkpoint, closed file, exit 130) and
 //! resume.
 
+use super::safety::FolderLock;
 use super::{DEFAULT_SCENARIO, ScenarioArgs};
 use activenem_schemas::recording::Recording;
 use activenem_schemas::scenario::Scenario;
+use activenem_schemas::staged::Staged;
 use activenem_sim::simulation::{Ending, McapWriter, SimError, Simulation};
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::atomic::Ordering;
 
 /// Arguments of `activenem sim`.
 #[derive(Debug, clap::Args)]
@@ -77,8 +78,6 @@ pub fn simulate(
         None => None,
     };
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    std::fs::write(dir.join("scenario.toml"), scenario.to_toml())
-        .with_context(|| format!("writing {}", dir.join("scenario.toml").display()))?;
     let mut writer = McapWriter::create(&partial, &sim).map_err(anyhow::Error::msg)?;
     if let (Some(rec), Some(ck)) = (resume, ck) {
         writer.replay(rec, ck.step).map_err(anyhow::Error::msg)?;
@@ -90,9 +89,7 @@ pub fn simulate(
         );
     }
     sim.add_writer(Box::new(writer));
-    let flag = sim.interrupt_flag();
-    // A second handler cannot be installed in one process: ignore that case.
-    let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
+    sim.set_interrupt_flag(super::safety::interrupt_flag());
 
     let dt = scenario.discretisation.dt;
     let t_end = scenario.run.t_end;
@@ -128,8 +125,19 @@ pub fn simulate(
     }
     // Otherwise the partial file is complete (writers are finished in every
     // case) and replaces run.mcap.
+    // The resolved scenario goes beside it (it is in the recording too),
+    // replacing the old one only now that the recording it describes is
+    // complete.
+    let mut staged = Staged::new();
+    let toml_path = dir.join("scenario.toml");
+    staged
+        .write(&toml_path, scenario.to_toml().as_bytes())
+        .with_context(|| format!("writing {}", toml_path.display()))?;
     std::fs::rename(&partial, &mcap)
         .with_context(|| format!("moving {} to {}", partial.display(), mcap.display()))?;
+    staged.commit().map_err(|(path, e)| {
+        anyhow::anyhow!("{}: {e} ({} is complete)", path.display(), mcap.display())
+    })?;
     let ending = result.with_context(|| {
         format!(
             "the simulation stopped; {} is complete up to that point",
@@ -153,62 +161,6 @@ pub fn load_scenario(
         (None, None) => Scenario::from_toml_str(DEFAULT_SCENARIO, sets)
             .context("the embedded default scenario")?,
     })
-}
-
-/// A run folder held by one command: `.activenem.lock` with the holder's
-/// process id, created exclusively and removed when dropped. A lock whose
-/// process is gone (killed) is taken over.
-pub struct FolderLock {
-    path: PathBuf,
-}
-
-impl FolderLock {
-    /// Takes `dir`'s lock (creating `dir`), or says which process holds it.
-    pub fn take(dir: &Path) -> anyhow::Result<Self> {
-        use std::io::Write as _;
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        let path = dir.join(".activenem.lock");
-        for _ in 0..3 {
-            match std::fs::OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .open(&path)
-            {
-                Ok(mut f) => {
-                    writeln!(f, "{}", std::process::id())
-                        .with_context(|| format!("writing {}", path.display()))?;
-                    return Ok(Self { path });
-                }
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                    let holder = std::fs::read_to_string(&path)
-                        .ok()
-                        .and_then(|s| s.trim().parse::<u32>().ok());
-                    match holder {
-                        Some(pid) if Path::new(&format!("/proc/{pid}")).exists() => bail!(
-                            "{} is in use by activenem process {pid} (its lock {}): wait for it \
-                             to finish, or use another folder",
-                            dir.display(),
-                            path.display()
-                        ),
-                        // the holder is gone (killed): its lock is stale
-                        _ => {
-                            let _ = std::fs::remove_file(&path);
-                        }
-                    }
-                }
-                Err(e) => {
-                    return Err(e).with_context(|| format!("creating {}", path.display()));
-                }
-            }
-        }
-        bail!("could not take the lock {}", path.display())
-    }
-}
-
-impl Drop for FolderLock {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_file(&self.path);
-    }
 }
 
 /// Refuses a fresh run into `dir` that would replace its `run.mcap`, or the
@@ -239,7 +191,7 @@ pub fn refuse_to_replace(dir: &Path, force: bool) -> anyhow::Result<()> {
 /// Exit code for an ending: 0, or 130 after Ctrl-C or SIGTERM.
 pub fn exit_code(ending: Ending) -> ExitCode {
     match ending {
-        Ending::Interrupted => ExitCode::from(130),
+        Ending::Interrupted => ExitCode::from(super::safety::INTERRUPTED),
         _ => ExitCode::SUCCESS,
     }
 }

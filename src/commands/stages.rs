@@ -1,12 +1,13 @@
 //! `activenem track`, `activenem analyze`, `activenem resistance` and the
 //! benches of the track and Stokes stages.
 
+use super::safety::{FolderLock, INTERRUPTED, interrupt_flag};
 use activenem_analyze::{AnalyzeParams, WorkPrecisionPoint, analyze_runs, work_precision_chart};
 use activenem_ground::ogrid::Resolution;
 use activenem_sim::geometry::Container;
 use activenem_sim::mesh::Mesh;
 use activenem_sim::stokes::{bench_stokes_default, resistance_on};
-use activenem_track::{TrackParams, track_recording};
+use activenem_track::{TrackParams, track_recording_until};
 use anyhow::{Context, bail};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -21,10 +22,19 @@ pub fn track(recording: &Path, out: Option<&Path>) -> anyhow::Result<ExitCode> {
         },
         Path::to_path_buf,
     );
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let summary = track_recording(recording, &dir, &TrackParams::default())?;
-    println!("{summary}");
-    Ok(ExitCode::SUCCESS)
+    let _lock = FolderLock::take(&dir)?;
+    let stop = interrupt_flag();
+    match track_recording_until(recording, &dir, &TrackParams::default(), &stop) {
+        Ok(summary) => {
+            println!("{summary}");
+            Ok(ExitCode::SUCCESS)
+        }
+        Err(e @ activenem_track::TrackError::Interrupted { .. }) => {
+            eprintln!("{e}");
+            Ok(ExitCode::from(INTERRUPTED))
+        }
+        Err(e) => Err(e.into()),
+    }
 }
 
 /// Analyses run folders into `out` (default: the single run's folder, or
@@ -35,6 +45,7 @@ pub fn analyze(runs: &[PathBuf], out: Option<&Path>) -> anyhow::Result<ExitCode>
         (None, [one]) => one.clone(),
         (None, _) => PathBuf::from("analysis"),
     };
+    let _lock = FolderLock::take(&dir)?;
     let report = analyze_runs(runs, &dir, &AnalyzeParams::default())?;
     for r in &report.rows {
         println!(

@@ -99,9 +99,17 @@ pub fn read_status(sweep_dir: &Path, name: &str) -> Status {
 /// process, then rename).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
     let tmp = path.with_extension(format!("tmp.{}", std::process::id()));
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path)
-        .with_context(|| format!("moving {} to {}", tmp.display(), path.display()))
+    let written = std::fs::write(&tmp, bytes)
+        .with_context(|| format!("writing {}", path.display()))
+        .and_then(|()| {
+            std::fs::rename(&tmp, path)
+                .with_context(|| format!("moving {} to {}", tmp.display(), path.display()))
+        });
+    if written.is_err() {
+        // a full disk: the old file stays, the temporary one goes
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written
 }
 
 /// Writes a point's status atomically.
@@ -323,17 +331,24 @@ pub fn rebuild(sweep_dir: &Path, plan: &Plan) -> anyhow::Result<Vec<Status>> {
     debug_assert_eq!(batch.num_rows(), n);
     let path = manifest_path(sweep_dir);
     let tmp = path.with_extension(format!("parquet.tmp.{}", std::process::id()));
-    let file =
-        std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
-    let props = parquet::file::properties::WriterProperties::builder()
-        .set_compression(parquet::basic::Compression::ZSTD(Default::default()))
-        .build();
-    let mut w = parquet::arrow::ArrowWriter::try_new(file, schema, Some(props))
-        .context("writing the manifest")?;
-    w.write(&batch).context("writing the manifest")?;
-    w.close().context("writing the manifest")?;
-    std::fs::rename(&tmp, &path)
-        .with_context(|| format!("moving the manifest to {}", path.display()))?;
+    let written = (|| -> anyhow::Result<()> {
+        let file =
+            std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
+        let props = parquet::file::properties::WriterProperties::builder()
+            .set_compression(parquet::basic::Compression::ZSTD(Default::default()))
+            .build();
+        let mut w = parquet::arrow::ArrowWriter::try_new(file, schema, Some(props))
+            .context("writing the manifest")?;
+        w.write(&batch).context("writing the manifest")?;
+        w.close()
+            .with_context(|| format!("writing the manifest {}", path.display()))?;
+        std::fs::rename(&tmp, &path)
+            .with_context(|| format!("moving the manifest to {}", path.display()))
+    })();
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written?;
     drop(lock);
     Ok(statuses)
 }

@@ -1,6 +1,7 @@
 //! The `activenem` binary run as a user would: exit codes, messages that
 //! name the offending key, the run folder and what it contains.
 
+mod safety;
 mod sweep;
 
 use activenem_schemas::recording::Recording;

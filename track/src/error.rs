@@ -30,6 +30,14 @@ pub enum TrackError {
         /// What is wrong.
         source: FrameError,
     },
+    /// Stopped by Ctrl-C or SIGTERM before the tables were written.
+    #[error("{path}: interrupted at frame {index}; no table was written or replaced")]
+    Interrupted {
+        /// The recording.
+        path: PathBuf,
+        /// The frame reached.
+        index: usize,
+    },
     /// Invalid parameters.
     #[error("invalid tracking parameters: {0}")]
     Params(String),

@@ -30,4 +30,7 @@ pub mod synth;
 pub use detect::{Charges, Defect, FrameAnalyzer, FrameDefects, FrameError};
 pub use error::TrackError;
 pub use params::TrackParams;
-pub use pipeline::{FrameTracker, TrackOutput, TrackSummary, track_frames, track_recording};
+pub use pipeline::{
+    FrameTracker, TrackOutput, TrackSummary, track_frames, track_frames_until, track_recording,
+    track_recording_until,
+};

@@ -9,10 +9,12 @@ use crate::link::{Observation, Tracker};
 use activenem_schemas::mesh::MeshTopology;
 use activenem_schemas::proto;
 use activenem_schemas::recording::Recording;
+use activenem_schemas::staged::Staged;
 use activenem_schemas::tables::{
-    DefectRow, EventRow, ObjectRow, TableMeta, TrackRow, table_path, write_table,
+    DefectRow, EventRow, ObjectRow, TableMeta, TrackRow, table_path, write_table_staged,
 };
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// The rows of the four tables and what went wrong on the way.
 #[derive(Debug, Clone, Default)]
@@ -282,12 +284,28 @@ pub struct TrackSummary {
 
 /// Tracks every frame of an open recording.
 pub fn track_frames(rec: &Recording, params: &TrackParams) -> Result<TrackOutput, TrackError> {
+    track_frames_until(rec, params, &AtomicBool::new(false))
+}
+
+/// [`track_frames`] that stops with [`TrackError::Interrupted`] at the
+/// first frame after `stop` is set (a Ctrl-C handler's flag).
+pub fn track_frames_until(
+    rec: &Recording,
+    params: &TrackParams,
+    stop: &AtomicBool,
+) -> Result<TrackOutput, TrackError> {
     params.check().map_err(TrackError::Params)?;
     let topology = rec.mesh().ok_or_else(|| TrackError::NoTopology {
         path: rec.path.clone(),
     })?;
     let mut ft = FrameTracker::new(topology, params);
     for (index, frame) in rec.frames().enumerate() {
+        if stop.load(Ordering::Relaxed) {
+            return Err(TrackError::Interrupted {
+                path: rec.path.clone(),
+                index,
+            });
+        }
         let frame = frame?;
         ft.push_frame(index as u64, &frame)
             .map_err(|source| TrackError::Frame {
@@ -304,15 +322,28 @@ pub fn track_frames(rec: &Recording, params: &TrackParams) -> Result<TrackOutput
 /// Reads the recording at `path`, tracks its defects and writes the tables
 /// `object`, `defects`, `tracks` and `events` to `out_dir` (created if
 /// needed), each carrying the run config, the recording's SHA-256 and the
-/// schema version.
+/// schema version. The four tables replace those already in `out_dir`
+/// together, once all four are written: a failure (a full disk, say) leaves
+/// the old ones as they were.
 pub fn track_recording(
     path: &Path,
     out_dir: &Path,
     params: &TrackParams,
 ) -> Result<TrackSummary, TrackError> {
+    track_recording_until(path, out_dir, params, &AtomicBool::new(false))
+}
+
+/// [`track_recording`] that stops with [`TrackError::Interrupted`], writing
+/// nothing, once `stop` is set.
+pub fn track_recording_until(
+    path: &Path,
+    out_dir: &Path,
+    params: &TrackParams,
+    stop: &AtomicBool,
+) -> Result<TrackSummary, TrackError> {
     params.check().map_err(TrackError::Params)?;
     let rec = Recording::open(path)?;
-    let out = track_frames(&rec, params)?;
+    let out = track_frames_until(&rec, params, stop)?;
     std::fs::create_dir_all(out_dir).map_err(|source| TrackError::Io {
         path: out_dir.to_path_buf(),
         source,
@@ -327,10 +358,20 @@ pub fn track_recording(
         table_path::<TrackRow>(out_dir),
         table_path::<EventRow>(out_dir),
     ];
-    write_table(&tables[0], &out.objects, &meta)?;
-    write_table(&tables[1], &out.defects, &meta)?;
-    write_table(&tables[2], &out.tracks, &meta)?;
-    write_table(&tables[3], &out.events, &meta)?;
+    let mut staged = Staged::new();
+    write_table_staged(&mut staged, &tables[0], &out.objects, &meta)?;
+    write_table_staged(&mut staged, &tables[1], &out.defects, &meta)?;
+    write_table_staged(&mut staged, &tables[2], &out.tracks, &meta)?;
+    write_table_staged(&mut staged, &tables[3], &out.events, &meta)?;
+    if stop.load(Ordering::Relaxed) {
+        return Err(TrackError::Interrupted {
+            path: rec.path.clone(),
+            index: out.objects.len(),
+        });
+    }
+    staged
+        .commit()
+        .map_err(|(path, source)| TrackError::Io { path, source })?;
     let mut warnings = rec.warnings.clone();
     if !out.identity_failures.is_empty() {
         warnings.push(format!(

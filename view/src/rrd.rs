@@ -168,12 +168,18 @@ pub fn replay(run: &Run, sink: &Sink, opts: &ViewOptions) -> Result<ReplaySummar
     let builder = re_sdk::RecordingStreamBuilder::new("activenem")
         .recording_name(name)
         .with_blueprint(blueprint(run.tables.is_some()));
-    let rec = match sink {
-        Sink::Save(path) => builder.save(path).map_err(|e| ViewError::Output {
+    // A saved replay goes to a temporary name and replaces `path` only once
+    // it is complete (docs/reliability.md).
+    let tmp = match sink {
+        Sink::Save(path) => Some(activenem_schemas::staged::temporary_path(path)),
+        Sink::Spawn => None,
+    };
+    let rec = match (sink, &tmp) {
+        (Sink::Save(path), Some(tmp)) => builder.save(tmp).map_err(|e| ViewError::Output {
             path: path.clone(),
             message: format!("cannot write the Rerun recording: {e}"),
         })?,
-        Sink::Spawn => builder.spawn().map_err(|e| {
+        _ => builder.spawn().map_err(|e| {
             ViewError::Rerun(format!(
                 "could not spawn the viewer ({e}); is `rerun` on PATH? \
                  (`pip install rerun-sdk==0.36.3` or `cargo install rerun-cli --version 0.36.3`), \
@@ -184,16 +190,27 @@ pub fn replay(run: &Run, sink: &Sink, opts: &ViewOptions) -> Result<ReplaySummar
     // Only our timelines: no wall-clock `log_time` or `log_tick`.
     rec.set_log_time_enabled(false);
     rec.set_log_tick_enabled(false);
-    let mut summary = log_run(&rec, run, opts)?;
-    rec.flush_blocking().map_err(rr)?;
+    let logged = log_run(&rec, run, opts).and_then(|s| {
+        rec.flush_blocking().map_err(rr)?;
+        Ok(s)
+    });
     drop(rec);
-    if let Sink::Save(path) = sink {
-        let bytes = std::fs::metadata(path)
-            .map_err(|e| ViewError::Output {
-                path: path.clone(),
-                message: e.to_string(),
-            })?
-            .len();
+    let mut summary = match logged {
+        Ok(s) => s,
+        Err(e) => {
+            if let Some(t) = &tmp {
+                let _ = std::fs::remove_file(t);
+            }
+            return Err(e);
+        }
+    };
+    if let (Sink::Save(path), Some(tmp)) = (sink, &tmp) {
+        let out = |e: std::io::Error| ViewError::Output {
+            path: path.clone(),
+            message: e.to_string(),
+        };
+        std::fs::rename(tmp, path).map_err(out)?;
+        let bytes = std::fs::metadata(path).map_err(out)?.len();
         summary.saved = Some((path.clone(), bytes));
     }
     summary.seconds = start.elapsed().as_secs_f64();

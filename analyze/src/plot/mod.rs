@@ -9,6 +9,7 @@
 pub mod run;
 
 use crate::error::AnalyzeError;
+use activenem_schemas::staged::Staged;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
@@ -102,16 +103,24 @@ pub fn save(
         path: path.to_path_buf(),
         message,
     };
+    // both images are drawn to temporary names and replace the old ones
+    // only once both are complete
+    let mut staged = Staged::new();
     {
-        let root = SVGBackend::new(&svg, size).into_drawing_area();
+        let tmp = staged.stage(&svg);
+        let root = SVGBackend::new(&tmp, size).into_drawing_area();
         fig.draw(&root).map_err(|m| plot_err(&svg, m))?;
         root.present().map_err(|e| plot_err(&svg, e.to_string()))?;
     }
     {
-        let root = BitMapBackend::new(&png, size).into_drawing_area();
+        let tmp = staged.stage(&png);
+        let root = BitMapBackend::new(&tmp, size).into_drawing_area();
         fig.draw(&root).map_err(|m| plot_err(&png, m))?;
         root.present().map_err(|e| plot_err(&png, e.to_string()))?;
     }
+    staged
+        .commit()
+        .map_err(|(path, e)| plot_err(&path, e.to_string()))?;
     Ok(vec![svg, png])
 }
 

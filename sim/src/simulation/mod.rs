@@ -191,6 +191,12 @@ impl Simulation {
         self.interrupt.clone()
     }
 
+    /// Polls `flag` (for instance the process's Ctrl-C flag, shared with
+    /// the stages after this one) instead of the simulation's own.
+    pub fn set_interrupt_flag(&mut self, flag: Arc<AtomicBool>) {
+        self.interrupt = flag;
+    }
+
     /// The checkpoint message of the current state: every part of the
     /// stepper, each written by itself ([`crate::step::checkpoint`]).
     pub fn checkpoint(&self) -> proto::Checkpoint {
