@@ -1,6 +1,7 @@
 //! `run.mcap`: writing and reading a recorded run.
 //!
-//! The file is MCAP, chunked and zstd-compressed, with protobuf messages whose
+//! The file is MCAP, chunked and zstd-compressed (lz4 and uncompressed
+//! chunks written by other tools are read too), with protobuf messages whose
 //! schema (the encoded `FileDescriptorSet` of `proto/activenem.proto`) is
 //! embedded, so any MCAP tool decodes it without this code. Topics are listed
 //! in [`Topic`]. The resolved scenario is also written as the metadata record
@@ -348,12 +349,14 @@ impl Recording {
         let sha256 = hex(&Sha256::digest(&bytes));
         let mut warnings = Vec::new();
         let mut bytes = bytes;
+        let mut damage = None;
         if let Some((cut, why)) = first_implausible_record(&bytes) {
             warnings.push(format!(
                 "{}: damaged record at byte {cut} ({why}); reading only what precedes it",
                 path.display()
             ));
             bytes.truncate(cut);
+            damage = Some(format!("damaged record at byte {cut}: {why}"));
         }
         // A complete file reads strictly; otherwise fall back to a lenient scan.
         let strict_error = match scan(&bytes, enumset::EnumSet::empty(), |_, _| Ok(())) {
@@ -426,9 +429,13 @@ impl Recording {
             if counts.is_empty() && truncated {
                 RecordingError::NotMcap {
                     path: path.to_path_buf(),
-                    message: strict_error
-                        .as_ref()
-                        .map_or("no complete chunk".into(), ToString::to_string),
+                    // the first damage says more than what the reader
+                    // made of the bytes before it
+                    message: damage.clone().unwrap_or_else(|| {
+                        strict_error
+                            .as_ref()
+                            .map_or("no complete chunk".into(), ToString::to_string)
+                    }),
                 }
             } else {
                 RecordingError::Foreign {
@@ -508,6 +515,53 @@ impl Recording {
                 Some(r)
             })
     }
+}
+
+/// The messages of an MCAP file (`bytes`) written again with another
+/// chunk compression (`None`: uncompressed), channels, schemas and times
+/// kept: what another MCAP tool writing the same run produces. The tests
+/// and the fuzz suite read such files back.
+pub fn rewritten(bytes: &[u8], compression: Option<mcap::Compression>) -> Result<Vec<u8>, String> {
+    let e = |e: mcap::McapError| with_causes(&e);
+    let mut out = std::io::Cursor::new(Vec::new());
+    let mut w = mcap::WriteOptions::new()
+        .profile(PROFILE)
+        .compression(compression)
+        .create(&mut out)
+        .map_err(e)?;
+    let mut channels = BTreeMap::new();
+    for m in mcap::MessageStream::new(bytes).map_err(e)? {
+        let m = m.map_err(e)?;
+        let id = match channels.get(&m.channel.id) {
+            Some(&id) => id,
+            None => {
+                let schema = match &m.channel.schema {
+                    Some(s) => w.add_schema(&s.name, &s.encoding, &s.data).map_err(e)?,
+                    None => 0,
+                };
+                let id = w
+                    .add_channel(
+                        schema,
+                        &m.channel.topic,
+                        &m.channel.message_encoding,
+                        &m.channel.metadata,
+                    )
+                    .map_err(e)?;
+                channels.insert(m.channel.id, id);
+                id
+            }
+        };
+        let header = mcap::records::MessageHeader {
+            channel_id: id,
+            sequence: m.sequence,
+            log_time: m.log_time,
+            publish_time: m.publish_time,
+        };
+        w.write_to_known_channel(&header, &m.data).map_err(e)?;
+    }
+    w.finish().map_err(e)?;
+    drop(w);
+    Ok(out.into_inner())
 }
 
 /// An error's message followed by its causes (the mcap crate's I/O errors
@@ -647,9 +701,19 @@ fn check_chunk(body: &[u8], max_uncompressed: u64) -> Result<(), String> {
         b"" => records.to_vec(),
         b"zstd" => zstd::bulk::decompress(records, uncompressed_size as usize)
             .map_err(|e| format!("zstd: {e}"))?,
+        b"lz4" => {
+            // LZ4 frames, as other MCAP writers may choose; read at most one
+            // byte past the declared size (which is then refused below)
+            use std::io::Read as _;
+            let mut data = Vec::new();
+            lz4::Decoder::new(records)
+                .and_then(|d| d.take(uncompressed_size + 1).read_to_end(&mut data))
+                .map_err(|e| format!("lz4: {e}"))?;
+            data
+        }
         other => {
             return Err(format!(
-                "unsupported chunk compression {:?}",
+                "unsupported chunk compression {:?} (zstd, lz4 and none are read)",
                 String::from_utf8_lossy(other)
             ));
         }

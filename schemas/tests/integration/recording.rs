@@ -4,7 +4,7 @@
 
 use activenem_schemas::mesh::MeshTopology;
 use activenem_schemas::proto;
-use activenem_schemas::recording::{Recording, RecordingError, RecordingWriter, Topic};
+use activenem_schemas::recording::{Recording, RecordingError, RecordingWriter, Topic, rewritten};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -351,4 +351,47 @@ fn a_newer_schema_version_is_refused() {
         .unwrap();
     let e = Recording::open(&path).unwrap_err();
     assert!(matches!(e, RecordingError::Version { .. }), "{e}");
+}
+
+/// Recordings other tools write with lz4 chunks or none are read message
+/// for message; a compression this build cannot read is named as such
+/// (lz4 was refused as "ended in the middle of a record").
+#[test]
+fn lz4_and_uncompressed_chunks_are_read_and_others_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.mcap");
+    write_run(&path, 10);
+    let ours = Recording::open(&path).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    for (name, c) in [("lz4", Some(mcap::Compression::Lz4)), ("none", None)] {
+        let other = rewritten(&bytes, c).unwrap();
+        assert_ne!(other, bytes);
+        let rec = Recording::from_bytes(&dir.path().join(name), other.clone()).unwrap();
+        assert!(rec.warnings.is_empty(), "{name}: {:?}", rec.warnings);
+        assert_eq!(rec.config, ours.config, "{name}");
+        assert_eq!(rec.objects, ours.objects, "{name}");
+        assert_eq!(rec.last_checkpoint, ours.last_checkpoint, "{name}");
+        let a: Vec<_> = rec.frames().map(Result::unwrap).collect();
+        let b: Vec<_> = ours.frames().map(Result::unwrap).collect();
+        assert_eq!(a, b, "{name}");
+        if name == "lz4" {
+            // the compression's name in every chunk changed to one nobody reads
+            let mut odd = other.clone();
+            let needle = b"\x03\x00\x00\x00lz4";
+            let mut n = 0;
+            for i in 0..odd.len() - needle.len() {
+                if &odd[i..i + needle.len()] == needle {
+                    odd[i + 4] = b'x';
+                    n += 1;
+                }
+            }
+            assert!(n > 0);
+            let e = Recording::from_bytes(&dir.path().join("xz4"), odd).unwrap_err();
+            assert!(
+                e.to_string()
+                    .contains("unsupported chunk compression \"xz4\""),
+                "{e}"
+            );
+        }
+    }
 }

@@ -173,3 +173,33 @@ fn no_topology_and_mismatched_frames() {
     let e = track_recording(&path, dir.path(), &p).unwrap_err();
     assert!(matches!(e, TrackError::Params(_)), "{e}");
 }
+
+/// A topology whose sizes multiply past 2^32 (n_theta k (n_r k + 1) with
+/// n_theta = 2^31 + 1, wrapping to a small node count in u32 arithmetic)
+/// is refused by name when the recording is opened, before any array of
+/// that size is made.
+#[test]
+fn a_mesh_size_wrapping_past_2_pow_31_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("huge.mcap");
+    let config = proto::RunConfig {
+        schema_version: activenem_schemas::SCHEMA_VERSION,
+        ..Default::default()
+    };
+    let small = MeshTopology::o_grid(3, 12, 3);
+    let mut m = small.to_proto("circle:2", 1.0);
+    m.n_theta = (1 << 31) + 1;
+    // what 32-bit arithmetic makes of n_theta k (n_r k + 1)
+    m.n_nodes = m.n_theta.wrapping_mul(3).wrapping_mul(10);
+    let mut w = RecordingWriter::create(&path, &config).unwrap();
+    w.write_topology(&m).unwrap();
+    w.write_frame(&frames(&small, 1)[0]).unwrap();
+    w.finish().unwrap();
+    let e = track(&path, dir.path()).unwrap_err();
+    assert!(matches!(e, TrackError::Recording(_)), "{e}");
+    let text = e.to_string();
+    assert!(
+        text.contains("n_theta") && text.contains("2147483649"),
+        "{text}"
+    );
+}
