@@ -175,9 +175,13 @@ pub fn replay(run: &Run, sink: &Sink, opts: &ViewOptions) -> Result<ReplaySummar
         Sink::Spawn => None,
     };
     let rec = match (sink, &tmp) {
-        (Sink::Save(path), Some(tmp)) => builder.save(tmp).map_err(|e| ViewError::Output {
-            path: path.clone(),
-            message: format!("cannot write the Rerun recording: {e}"),
+        (Sink::Save(path), Some(tmp)) => builder.save(tmp).map_err(|e| {
+            // the file may have been created before the failing write
+            let _ = std::fs::remove_file(tmp);
+            ViewError::Output {
+                path: path.clone(),
+                message: format!("cannot write the Rerun recording: {e}"),
+            }
         })?,
         _ => builder.spawn().map_err(|e| {
             ViewError::Rerun(format!(
@@ -205,6 +209,24 @@ pub fn replay(run: &Run, sink: &Sink, opts: &ViewOptions) -> Result<ReplaySummar
         }
     };
     if let (Sink::Save(path), Some(tmp)) = (sink, &tmp) {
+        // Rerun's file sink reports a failed write (a full disk) only in
+        // its log: the file is read back with Rerun's decoder, and replaces
+        // `path` only if it holds every frame logged.
+        let frames = inspect_rrd(tmp).map(|c| c.time_points.get(FRAME).map_or(0, BTreeSet::len));
+        if frames.as_ref().ok() != Some(&summary.n_frames) {
+            let _ = std::fs::remove_file(tmp);
+            return Err(ViewError::Output {
+                path: path.clone(),
+                message: format!(
+                    "the Rerun recording written does not read back complete ({}; a full \
+                     disk?); the old file, if any, is untouched",
+                    match frames {
+                        Ok(n) => format!("{n} of {} frames", summary.n_frames),
+                        Err(e) => e.to_string(),
+                    }
+                ),
+            });
+        }
         let out = |e: std::io::Error| ViewError::Output {
             path: path.clone(),
             message: e.to_string(),
