@@ -382,10 +382,12 @@ pub fn analyze_series(
         return RunAnalysis::new(Outcome::Transient, 0.0, 0.0, "no samples".into());
     }
     let (t_first, t_last) = (series.t[0], series.t[n - 1]);
-    let (w0, w1) = window.unwrap_or((
-        t_last - p.window_fraction.clamp(0.0, 1.0) * (t_last - t_first),
-        t_last,
-    ));
+    let length = if p.window_length > 0.0 {
+        p.window_length.min(t_last - t_first)
+    } else {
+        p.window_fraction.clamp(0.0, 1.0) * (t_last - t_first)
+    };
+    let (w0, w1) = window.unwrap_or((t_last - length, t_last));
     let w = series.slice_time(w0, w1);
     let m_o = w.m_o.iter().rev().copied().find(|v| v.is_finite());
     let done = |mut a: RunAnalysis| {

@@ -8,6 +8,9 @@
 pub struct AnalyzeParams {
     /// Fraction of the run (at its end) the label is decided on.
     pub window_fraction: f64,
+    /// Length (time units) of the window at the run's end the label is
+    /// decided on, instead of `window_fraction` (0: use the fraction).
+    pub window_length: f64,
     /// Fewer samples than this in the window: `transient`.
     pub min_samples: usize,
     /// Fewer settled cycles than this: not periodic (and, with fewer cycles
@@ -40,6 +43,7 @@ impl Default for AnalyzeParams {
     fn default() -> Self {
         Self {
             window_fraction: 0.5,
+            window_length: 0.0,
             min_samples: 20,
             min_cycles: 3,
             speed_tol: 2e-4,

@@ -100,8 +100,12 @@ pub fn write_report(report: &AnalyzeReport, out_dir: &Path, params: &AnalyzePara
     }
     let _ = writeln!(
         o,
-        "\nTolerances: window = last {} of the run, speed_tol {:.1e}, r_tol {:.1e}, period_tol {}, amplitude_tol {}, centre_tol {}, u_tol {:.1e}, iso_tol {}, min_cycles {}, settled_fraction {}, min_samples {}.",
-        params.window_fraction,
+        "\nTolerances: window = last {}, speed_tol {:.1e}, r_tol {:.1e}, period_tol {}, amplitude_tol {}, centre_tol {}, u_tol {:.1e}, iso_tol {}, min_cycles {}, settled_fraction {}, min_samples {}.",
+        if params.window_length > 0.0 {
+            format!("{} time units", params.window_length)
+        } else {
+            format!("{} of the run", params.window_fraction)
+        },
         params.speed_tol,
         params.r_tol,
         params.period_tol,

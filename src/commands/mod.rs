@@ -70,6 +70,10 @@ enum Command {
         /// Output directory [default: the single run's folder, or ./analysis].
         #[arg(short, long, value_name = "DIR")]
         output: Option<PathBuf>,
+        /// Decide each run's label on its last T time units (model time,
+        /// > 0) [default: the last half of the run].
+        #[arg(long, value_name = "T", allow_negative_numbers = true)]
+        window: Option<f64>,
     },
     /// Replay a recording in Rerun: the fluid coloured by lam1 and by
     /// director angle, the object, defects and time series, on timelines of
@@ -160,7 +164,11 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Check(args) => check::check(args),
         Command::Sim(args) => sim::sim(args),
         Command::Track { recording, output } => stages::track(&recording, output.as_deref()),
-        Command::Analyze { runs, output } => stages::analyze(&runs, output.as_deref()),
+        Command::Analyze {
+            runs,
+            output,
+            window,
+        } => stages::analyze(&runs, output.as_deref(), window),
         Command::Resistance(args) => stages::resistance(args),
         Command::Aligned(args) => aligned::aligned(args),
         Command::Sweep(args) => sweep::sweep(args),

@@ -11,6 +11,9 @@ use std::sync::{Arc, OnceLock};
 /// Exit code of a command stopped by Ctrl-C or SIGTERM (128 + SIGINT).
 pub const INTERRUPTED: u8 = 130;
 
+/// The lock file of a folder in use.
+const LOCK: &str = ".activenem.lock";
+
 /// The process's interrupt flag, set by Ctrl-C (SIGINT) and SIGTERM; the
 /// handler is installed on the first call.
 pub fn interrupt_flag() -> Arc<AtomicBool> {
@@ -41,9 +44,24 @@ pub struct FolderLock {
 impl FolderLock {
     /// Takes `dir`'s lock (creating `dir`), or says which process holds it.
     pub fn take(dir: &Path) -> anyhow::Result<Self> {
+        match Self::try_take(dir)? {
+            Ok(lock) => Ok(lock),
+            Err(pid) => bail!(
+                "{} is in use by activenem process {pid} (its lock {}): wait for it \
+                 to finish, or use another folder",
+                dir.display(),
+                dir.join(LOCK).display()
+            ),
+        }
+    }
+
+    /// Takes `dir`'s lock: `Ok(Err(pid))` when a live process `pid` holds
+    /// it; an error when the lock cannot be made at all (a read-only or
+    /// full disk).
+    pub fn try_take(dir: &Path) -> anyhow::Result<Result<Self, u32>> {
         use std::io::Write as _;
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        let path = dir.join(".activenem.lock");
+        let path = dir.join(LOCK);
         for _ in 0..3 {
             match std::fs::OpenOptions::new()
                 .write(true)
@@ -57,19 +75,16 @@ impl FolderLock {
                         let _ = std::fs::remove_file(&path);
                         return Err(e).with_context(|| format!("writing {}", path.display()));
                     }
-                    return Ok(Self { path });
+                    return Ok(Ok(Self { path }));
                 }
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
                     let holder = std::fs::read_to_string(&path)
                         .ok()
                         .and_then(|s| s.trim().parse::<u32>().ok());
                     match holder {
-                        Some(pid) if Path::new(&format!("/proc/{pid}")).exists() => bail!(
-                            "{} is in use by activenem process {pid} (its lock {}): wait for it \
-                             to finish, or use another folder",
-                            dir.display(),
-                            path.display()
-                        ),
+                        Some(pid) if Path::new(&format!("/proc/{pid}")).exists() => {
+                            return Ok(Err(pid));
+                        }
                         // the holder is gone (killed): its lock is stale
                         _ => {
                             let _ = std::fs::remove_file(&path);

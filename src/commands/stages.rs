@@ -38,15 +38,27 @@ pub fn track(recording: &Path, out: Option<&Path>) -> anyhow::Result<ExitCode> {
 }
 
 /// Analyses run folders into `out` (default: the single run's folder, or
-/// ./analysis for many).
-pub fn analyze(runs: &[PathBuf], out: Option<&Path>) -> anyhow::Result<ExitCode> {
+/// ./analysis for many), each label decided on the last `window` time
+/// units if given.
+pub fn analyze(
+    runs: &[PathBuf],
+    out: Option<&Path>,
+    window: Option<f64>,
+) -> anyhow::Result<ExitCode> {
+    let mut params = AnalyzeParams::default();
+    if let Some(w) = window {
+        if !(w.is_finite() && w > 0.0) {
+            bail!("--window = {w}: the window length must be a finite time > 0");
+        }
+        params.window_length = w;
+    }
     let dir = match (out, runs) {
         (Some(d), _) => d.to_path_buf(),
         (None, [one]) => one.clone(),
         (None, _) => PathBuf::from("analysis"),
     };
     let _lock = FolderLock::take(&dir)?;
-    let report = analyze_runs(runs, &dir, &AnalyzeParams::default())?;
+    let report = analyze_runs(runs, &dir, &params)?;
     for r in &report.rows {
         println!(
             "{:<28} {:<12} T {:>10} amplitude {:>8} r_eq {:>8}  [{:.0}, {:.0}]",

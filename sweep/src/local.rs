@@ -17,6 +17,8 @@ use std::time::Duration;
 /// What the pool did.
 #[derive(Debug, Default)]
 pub struct PoolReport {
+    /// Runs another process was found running (left to it).
+    pub elsewhere: usize,
     /// Runs finished in this session.
     pub done: usize,
     /// Runs that failed in this session.
@@ -26,6 +28,10 @@ pub struct PoolReport {
     /// Whether Ctrl-C was pressed.
     pub cancelled: bool,
 }
+
+/// Exit code of a task whose point another process is running or has
+/// finished (it leaves the point to that process; EX_TEMPFAIL).
+pub const BUSY: u8 = 75;
 
 fn sigint(pid: u32) {
     // `kill` keeps this crate free of unsafe code and of a libc binding
@@ -89,6 +95,14 @@ pub fn run_pool(
             match running[i].1.try_wait() {
                 Ok(Some(exit)) => {
                     let (name, _) = running.swap_remove(i);
+                    if exit.code() == Some(i32::from(BUSY)) {
+                        // another process holds the point: its status is
+                        // that process's to write
+                        report.elsewhere += 1;
+                        say(format!("  elsewhere   {name}: run by another process"));
+                        bar.inc(1);
+                        continue;
+                    }
                     let mut st = manifest::read_status(dir, &name);
                     if st.state == State::Running || st.state == State::Pending {
                         // the child died before writing its outcome

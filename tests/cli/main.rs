@@ -677,3 +677,39 @@ fn resistance_rejects_a_negative_offset_naming_the_flag() {
     let e = stderr(&o);
     assert!(e.contains("--ro -0.5") && e.contains(">= 0"), "{e}");
 }
+
+/// `analyze --window T` decides the label on the last T time units: the
+/// report says so; a window that is not a positive time is refused naming
+/// the flag (a negative one reaches the check, not clap's parse error).
+#[test]
+fn analyze_window_is_the_last_t_time_units() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = scenarios().join("circle_fixed_point_smoke.toml");
+    let dir = tmp.path().join("run");
+    let o = activenem(
+        &["run", scene.to_str().unwrap(), "-o", dir.to_str().unwrap()],
+        tmp.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = activenem(
+        &["analyze", dir.to_str().unwrap(), "--window", "1.5"],
+        tmp.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    // the smoke run ends at t = 2: the window is [0.5, 2]
+    let (rows, _) = activenem_schemas::tables::read_table::<activenem_schemas::tables::SummaryRow>(
+        &dir.join("summary.parquet"),
+    )
+    .unwrap();
+    assert_eq!((rows[0].window_start, rows[0].window_end), (0.5, 2.0));
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(report.contains("window = last 1.5 time units"), "{report}");
+    for bad in ["-3", "0", "nan"] {
+        let o = activenem(
+            &["analyze", dir.to_str().unwrap(), "--window", bad],
+            tmp.path(),
+        );
+        assert_eq!(o.status.code(), Some(1), "{bad}: {}", stderr(&o));
+        assert!(stderr(&o).contains("--window"), "{bad}: {}", stderr(&o));
+    }
+}

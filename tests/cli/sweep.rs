@@ -3,6 +3,7 @@
 //! and (when a Slurm cluster answers) the Slurm executor for real.
 
 use super::{activenem, bin, stderr};
+use activenem_schemas::recording::Recording;
 use arrow_array::{Array, Float64Array, StringArray, UInt32Array};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -500,4 +501,66 @@ fn sweep_slurm_array_collect_and_chain_on_a_real_cluster() {
         t0.elapsed().as_secs_f64()
     );
     check_chain(&out);
+}
+
+/// Two sweeps into one folder at once share its points instead of running
+/// one twice (two simulations into one run folder left an unreadable
+/// run.mcap and a run marked failed): each point is claimed by its run
+/// folder's lock, a point another process holds is left to it, and both
+/// sweeps end with every point done once.
+#[test]
+fn two_sweeps_into_one_folder_share_the_points() {
+    let tmp = tempfile::tempdir().unwrap();
+    // several seconds per point (see sweep_ctrl_c_leaves_every_run_resumable)
+    let file = smoke_sweep(
+        tmp.path(),
+        "shared",
+        ", \"run.t_end=600\", \"run.checkpoint_interval=1000\"",
+        "[[axis]]\nkey = \"physics.alpha\"\nvalues = [4.8, 5.0, 5.2]\n",
+    );
+    let out = tmp.path().join("shared");
+    let start = |jobs: &str| {
+        Command::new(bin())
+            .args(["sweep", file.to_str().unwrap(), "-o", out.to_str().unwrap()])
+            .args(["-j", jobs])
+            .current_dir(tmp.path())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let first = start("1");
+    // the second starts once the first is simulating its first point
+    let t0 = Instant::now();
+    while !out.join("runs/alpha=4.8/run.mcap.partial").exists() {
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "the first sweep did not start"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let second = start("2");
+    let a = first.wait_with_output().unwrap();
+    let b = second.wait_with_output().unwrap();
+    for (o, which) in [(&a, "first"), (&b, "second")] {
+        assert!(
+            o.status.success(),
+            "{which}: {}{}",
+            stdout(o),
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    let text = format!("{}{}", stdout(&a), stdout(&b));
+    // every point ran once, in one of the two
+    for p in ["alpha=4.8", "alpha=5", "alpha=5.2"] {
+        let done = text.matches(&format!("done        {p} ")).count();
+        assert_eq!(done, 1, "{p} done {done} times:\n{text}");
+        let rec = Recording::open(&out.join("runs").join(p).join("run.mcap")).unwrap();
+        assert!(rec.warnings.is_empty(), "{p}: {:?}", rec.warnings);
+    }
+    assert!(
+        statuses(&out).iter().all(|(_, s)| s == "done"),
+        "{:?}",
+        statuses(&out)
+    );
 }

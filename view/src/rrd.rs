@@ -195,7 +195,18 @@ pub fn replay(run: &Run, sink: &Sink, opts: &ViewOptions) -> Result<ReplaySummar
     rec.set_log_time_enabled(false);
     rec.set_log_tick_enabled(false);
     let logged = log_run(&rec, run, opts).and_then(|s| {
-        rec.flush_blocking().map_err(rr)?;
+        rec.flush_blocking().map_err(|e| match sink {
+            // Rerun's file writer ends on a failed write (a full disk) and
+            // the flush then reports only that it ended
+            Sink::Save(path) => ViewError::Output {
+                path: path.clone(),
+                message: format!(
+                    "the Rerun recording could not be completed ({e}: a write failed, \
+                     a full disk?); the old file, if any, is untouched"
+                ),
+            },
+            Sink::Spawn => rr(e),
+        })?;
         Ok(s)
     });
     drop(rec);

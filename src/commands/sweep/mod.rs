@@ -98,6 +98,10 @@ enum SweepCommand {
         /// Output folder [default: DIR/collect].
         #[arg(short, long, value_name = "OUT")]
         output: Option<PathBuf>,
+        /// Decide each run's label on its last T time units (model time,
+        /// > 0) [default: the last half of the run].
+        #[arg(long, value_name = "T", allow_negative_numbers = true)]
+        window: Option<f64>,
     },
     /// Run one point (what the local pool and Slurm tasks call).
     #[command(hide = true)]
@@ -113,7 +117,11 @@ enum SweepCommand {
 pub fn sweep(args: SweepArgs) -> anyhow::Result<ExitCode> {
     match args.command {
         Some(SweepCommand::Status { dir }) => status(&dir),
-        Some(SweepCommand::Collect { dir, output }) => collect(&dir, output.as_deref()),
+        Some(SweepCommand::Collect {
+            dir,
+            output,
+            window,
+        }) => collect(&dir, output.as_deref(), window),
         Some(SweepCommand::Task { dir, name }) => task::task(&dir, &name),
         None => start(args),
     }
@@ -263,6 +271,15 @@ fn start(args: SweepArgs) -> anyhow::Result<ExitCode> {
                 .all(|(s, p)| s.state == State::Done && p.scenario.is_ok())
             {
                 ExitCode::SUCCESS
+            } else if statuses.iter().zip(&plan.points).all(|(s, p)| {
+                p.scenario.is_ok()
+                    && (s.state == State::Done || (s.state == State::Running && task::alive(s)))
+            }) {
+                println!(
+                    "the other runs are being run by another process: `activenem sweep status {}` follows them",
+                    dir.display()
+                );
+                ExitCode::SUCCESS
             } else {
                 println!("failed runs: `activenem sweep status {}`", dir.display());
                 ExitCode::from(1)
@@ -398,7 +415,7 @@ fn status(dir: &Path) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn collect(dir: &Path, out: Option<&Path>) -> anyhow::Result<ExitCode> {
+fn collect(dir: &Path, out: Option<&Path>, window: Option<f64>) -> anyhow::Result<ExitCode> {
     let plan = manifest::read_plan(dir)?;
     let statuses = manifest::rebuild(dir, &plan)?;
     let runs: Vec<PathBuf> = plan
@@ -422,5 +439,5 @@ fn collect(dir: &Path, out: Option<&Path>) -> anyhow::Result<ExitCode> {
         plan.points.len(),
         out.display()
     );
-    super::stages::analyze(&runs, Some(&out))
+    super::stages::analyze(&runs, Some(&out), window)
 }

@@ -3,6 +3,7 @@
 //! the previous link of a chain), track, analyze; its status file records
 //! the outcome and the manifest is rebuilt.
 
+use crate::commands::safety::FolderLock;
 use crate::commands::sim;
 use activenem_schemas::recording::Recording;
 use activenem_schemas::scenario::Scenario;
@@ -47,11 +48,27 @@ fn slurm_job() -> Option<String> {
 
 /// Runs the point `name` of the sweep in `dir`.
 pub fn task(dir: &Path, name: &str) -> anyhow::Result<ExitCode> {
+    // One process per point: a second sweep into the same folder (or a
+    // Slurm task and a local one) claims each point by its run folder's
+    // lock, and leaves a point another process holds to that process,
+    // touching nothing.
+    let _lock = match FolderLock::try_take(&manifest::run_dir(dir, name))? {
+        Ok(lock) => lock,
+        Err(pid) => {
+            println!("{name}: being run by activenem process {pid}; left to it");
+            return Ok(ExitCode::from(activenem_sweep::local::BUSY));
+        }
+    };
     let plan = manifest::read_plan(dir)?;
     let point = plan
         .point(name)
         .with_context(|| format!("the sweep in {} has no point {name}", dir.display()))?
         .clone();
+    if manifest::is_done(dir, &point) {
+        // another process finished it since this sweep made its list
+        println!("{name}: already done by another process");
+        return Ok(ExitCode::from(activenem_sweep::local::BUSY));
+    }
     let mut status = manifest::read_status(dir, name);
     let resume_own = status.state == State::Interrupted;
     status = Status {
