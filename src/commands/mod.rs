@@ -4,6 +4,7 @@ mod aligned;
 mod bench;
 mod check;
 mod closure;
+mod plot;
 mod run;
 mod safety;
 mod sim;
@@ -75,6 +76,10 @@ enum Command {
         #[arg(long, value_name = "T", allow_negative_numbers = true)]
         window: Option<f64>,
     },
+    /// Field snapshots and montages of a recording: the fluid coloured by
+    /// the order S, the director, streamlines, the +-1/2 defects, object and
+    /// wall (SVG and PNG).
+    Plot(plot::PlotArgs),
     /// Replay a recording in Rerun: the fluid coloured by lam1 and by
     /// director angle, the object, defects and time series, on timelines of
     /// simulated time and frame index (build with `--features rerun`).
@@ -171,6 +176,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         } => stages::analyze(&runs, output.as_deref(), window),
         Command::Resistance(args) => stages::resistance(args),
         Command::Aligned(args) => aligned::aligned(args),
+        Command::Plot(args) => plot::plot(args),
         Command::Sweep(args) => sweep::sweep(args),
         Command::View {
             recording,

@@ -713,3 +713,52 @@ fn analyze_window_is_the_last_t_time_units() {
         assert!(stderr(&o).contains("--window"), "{bad}: {}", stderr(&o));
     }
 }
+
+/// `plot` draws a field snapshot (the last frame by default, and at --t)
+/// and a montage as complete SVG and PNG files; bad values name the flag.
+#[test]
+fn plot_draws_snapshots_and_a_montage() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = scenarios().join("circle_fixed_point_smoke.toml");
+    let dir = tmp.path().join("run");
+    let o = activenem(
+        &["run", scene.to_str().unwrap(), "-o", dir.to_str().unwrap()],
+        tmp.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mcap = dir.join("run.mcap");
+    let o = activenem(&["plot", mcap.to_str().unwrap()], tmp.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let fields = dir.join("plots/fields");
+    // the smoke run ends at t = 2
+    for f in ["field_t2.0.png", "field_t2.0.svg"] {
+        let bytes = std::fs::read(fields.join(f)).unwrap();
+        assert!(bytes.len() > 10_000, "{f}: {} bytes", bytes.len());
+    }
+    let o = activenem(
+        &[
+            "plot",
+            mcap.to_str().unwrap(),
+            "--t",
+            "1",
+            "--montage",
+            "0:2:3",
+        ],
+        tmp.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let png = std::fs::read(fields.join("montage_t0-2_n3.png")).unwrap();
+    assert!(png.ends_with(&[0x49, 0x45, 0x4e, 0x44, 0xae, 0x42, 0x60, 0x82]));
+    let svg = std::fs::read_to_string(fields.join("field_t1.0.svg")).unwrap();
+    assert!(svg.contains("t = 1.0") && svg.trim_end().ends_with("</svg>"));
+    for (flag, bad) in [
+        ("--montage", "0:2:99"),
+        ("--montage", "2:0:3"),
+        ("--montage", "a:2:3"),
+        ("--t", "nan"),
+    ] {
+        let o = activenem(&["plot", mcap.to_str().unwrap(), flag, bad], tmp.path());
+        assert_eq!(o.status.code(), Some(1), "{flag} {bad}: {}", stderr(&o));
+        assert!(stderr(&o).contains(flag), "{flag} {bad}: {}", stderr(&o));
+    }
+}

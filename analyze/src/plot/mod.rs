@@ -6,6 +6,7 @@
 //! series per method). The per-run figures are in [`run`], the
 //! parameter-dependence chart is [`dependence_chart`].
 
+pub mod field;
 pub mod run;
 
 use crate::error::AnalyzeError;

@@ -1,0 +1,187 @@
+//! `activenem plot`: field snapshots and montages of a recording (the
+//! fluid's order, the director, streamlines, defects, object and wall).
+
+use super::safety::FolderLock;
+use activenem_analyze::plot::field::{FieldSnapshot, Montage, save_montage, save_snapshot};
+use activenem_schemas::proto;
+use activenem_schemas::recording::Recording;
+use activenem_schemas::tables::{DefectRow, ObjectRow, read_table, table_path};
+use anyhow::{Context, bail};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Arguments of `activenem plot`.
+#[derive(Debug, clap::Args)]
+pub struct PlotArgs {
+    /// The recording to draw.
+    pub recording: PathBuf,
+    /// Folder with the track tables, to mark the defects and give m_o
+    /// [default: the recording's folder, if it holds them].
+    #[arg(long, value_name = "DIR")]
+    pub tables: Option<PathBuf>,
+    /// A snapshot at the frame nearest this time (model time units);
+    /// repeatable [default: the last frame].
+    #[arg(long = "t", value_name = "T", allow_negative_numbers = true)]
+    pub times: Vec<f64>,
+    /// One figure of N snapshots evenly spaced from T0 to T1 (model time
+    /// units, N from 1 to 12), three to a row, e.g. `--montage 240:300:6`.
+    #[arg(long, value_name = "T0:T1:N")]
+    pub montage: Option<String>,
+    /// Output folder [default: <the recording's folder>/plots/fields].
+    #[arg(short, long, value_name = "DIR")]
+    pub output: Option<PathBuf>,
+}
+
+/// Parses `T0:T1:N`, naming the flag in every error.
+fn parse_montage(spec: &str) -> anyhow::Result<(f64, f64, usize)> {
+    let parts: Vec<&str> = spec.split(':').collect();
+    let [a, b, n] = parts[..] else {
+        bail!("--montage {spec}: expected T0:T1:N, e.g. 240:300:6");
+    };
+    let num = |v: &str| -> anyhow::Result<f64> {
+        v.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .with_context(|| format!("--montage {spec}: {v:?} is not a finite time"))
+    };
+    let (t0, t1) = (num(a)?, num(b)?);
+    let n: usize = n
+        .trim()
+        .parse()
+        .ok()
+        .filter(|n| (1..=12).contains(n))
+        .with_context(|| format!("--montage {spec}: N = {n:?} must be a whole number from 1 to 12"))?;
+    if t1 < t0 {
+        bail!("--montage {spec}: T1 = {t1} is before T0 = {t0}");
+    }
+    Ok((t0, t1, n))
+}
+
+/// `activenem plot`.
+pub fn plot(args: PlotArgs) -> anyhow::Result<ExitCode> {
+    let folder = args
+        .recording
+        .parent()
+        .map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+    let montage = args.montage.as_deref().map(parse_montage).transpose()?;
+    if let Some(t) = args.times.iter().find(|t| !t.is_finite()) {
+        bail!("--t {t}: a snapshot time must be finite");
+    }
+    let rec = Recording::open(&args.recording)?;
+    for w in &rec.warnings {
+        eprintln!("warning: {w}");
+    }
+    let topology = rec
+        .mesh()
+        .with_context(|| format!("{}: no mesh topology to draw on", args.recording.display()))?;
+    let tables = args.tables.clone().unwrap_or_else(|| folder.clone());
+    let defects: Vec<DefectRow> = if table_path::<DefectRow>(&tables).exists() {
+        read_table(&table_path::<DefectRow>(&tables))?.0
+    } else {
+        if args.tables.is_some() {
+            bail!("{}: no defects table (run `activenem track` first)", tables.display());
+        }
+        Vec::new()
+    };
+    let objects: Vec<ObjectRow> = if table_path::<ObjectRow>(&tables).exists() {
+        read_table(&table_path::<ObjectRow>(&tables))?.0
+    } else {
+        Vec::new()
+    };
+    // the requested times: snapshots, then the montage's
+    let mut wanted: Vec<f64> = args.times.clone();
+    let montage_times: Vec<f64> = montage.map_or_else(Vec::new, |(t0, t1, n)| {
+        (0..n)
+            .map(|k| {
+                if n == 1 {
+                    t0
+                } else {
+                    t0 + (t1 - t0) * k as f64 / (n - 1) as f64
+                }
+            })
+            .collect()
+    });
+    let last_only = wanted.is_empty() && montage_times.is_empty();
+    wanted.extend(&montage_times);
+    // one pass over the frames keeps the nearest to each wanted time
+    let mut best: Vec<Option<(f64, usize, proto::Frame)>> = vec![None; wanted.len()];
+    let mut last: Option<(usize, proto::Frame)> = None;
+    for (index, frame) in rec.frames().enumerate() {
+        let frame = frame?;
+        for (b, &t) in best.iter_mut().zip(&wanted) {
+            let d = (frame.t - t).abs();
+            if b.as_ref().is_none_or(|(bd, _, _)| d < *bd) {
+                *b = Some((d, index, frame.clone()));
+            }
+        }
+        if last_only {
+            last = Some((index, frame));
+        }
+    }
+    let out = args.output.unwrap_or_else(|| folder.join("plots/fields"));
+    let _lock = FolderLock::take(&out)?;
+    let scene = rec.config.scenario_name.clone();
+    // the defects seen in frame `index` and the title with m_o
+    let marks = |index: usize, frame: &proto::Frame| -> (Vec<DefectRow>, String) {
+        let m_o = objects.iter().find(|o| o.frame == index as u64).map(|o| o.m_o);
+        (
+            defects
+                .iter()
+                .filter(|d| d.frame == index as u64)
+                .cloned()
+                .collect(),
+            match m_o {
+                Some(m) => format!("{scene}  t = {:.1}  m_o = {m:+}", frame.t),
+                None => format!("{scene}  t = {:.1}", frame.t),
+            },
+        )
+    };
+    let mut written = Vec::new();
+    let mut draw_one = |index: usize, frame: &proto::Frame| -> anyhow::Result<()> {
+        let (defects, title) = marks(index, frame);
+        let snap = FieldSnapshot {
+            topology: &topology,
+            frame,
+            defects,
+            title,
+        };
+        let stem = out.join(format!("field_t{:.1}", frame.t));
+        written.extend(save_snapshot(&snap, &stem)?);
+        Ok(())
+    };
+    if let Some((index, frame)) = &last {
+        draw_one(*index, frame)?;
+    }
+    let n_snap = args.times.len();
+    for (_, index, frame) in best.iter().take(n_snap).flatten() {
+        draw_one(*index, frame)?;
+    }
+    if let Some((t0, t1, n)) = montage {
+        let panels: Vec<FieldSnapshot> = best[n_snap..]
+            .iter()
+            .flatten()
+            .map(|(_, index, frame)| {
+                let (defects, title) = marks(*index, frame);
+                FieldSnapshot {
+                    topology: &topology,
+                    frame,
+                    defects,
+                    title,
+                }
+            })
+            .collect();
+        if panels.is_empty() {
+            bail!("{}: no frames to draw", args.recording.display());
+        }
+        let stem = out.join(format!("montage_t{t0}-{t1}_n{n}"));
+        written.extend(save_montage(&Montage { panels }, &stem)?);
+    }
+    if written.is_empty() {
+        bail!("{}: no frames to draw", args.recording.display());
+    }
+    for p in &written {
+        println!("wrote {}", p.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
