@@ -51,7 +51,9 @@ fn parse_montage(spec: &str) -> anyhow::Result<(f64, f64, usize)> {
         .parse()
         .ok()
         .filter(|n| (1..=12).contains(n))
-        .with_context(|| format!("--montage {spec}: N = {n:?} must be a whole number from 1 to 12"))?;
+        .with_context(|| {
+            format!("--montage {spec}: N = {n:?} must be a whole number from 1 to 12")
+        })?;
     if t1 < t0 {
         bail!("--montage {spec}: T1 = {t1} is before T0 = {t0}");
     }
@@ -80,7 +82,10 @@ pub fn plot(args: PlotArgs) -> anyhow::Result<ExitCode> {
         read_table(&table_path::<DefectRow>(&tables))?.0
     } else {
         if args.tables.is_some() {
-            bail!("{}: no defects table (run `activenem track` first)", tables.display());
+            bail!(
+                "{}: no defects table (run `activenem track` first)",
+                tables.display()
+            );
         }
         Vec::new()
     };
@@ -124,7 +129,10 @@ pub fn plot(args: PlotArgs) -> anyhow::Result<ExitCode> {
     let scene = rec.config.scenario_name.clone();
     // the defects seen in frame `index` and the title with m_o
     let marks = |index: usize, frame: &proto::Frame| -> (Vec<DefectRow>, String) {
-        let m_o = objects.iter().find(|o| o.frame == index as u64).map(|o| o.m_o);
+        let m_o = objects
+            .iter()
+            .find(|o| o.frame == index as u64)
+            .map(|o| o.m_o);
         (
             defects
                 .iter()

@@ -146,7 +146,10 @@ impl Figure for FieldSnapshot<'_> {
                 (0..nr - 1).map(move |r| {
                     let c = [a * nr + r, a1 * nr + r, a1 * nr + r + 1, a * nr + r + 1];
                     let mean = c.iter().map(|&i| s_at(i)).sum::<f64>() / 4.0;
-                    Polygon::new(c.iter().map(|&i| node(i)).collect::<Vec<_>>(), time_colour(mean).filled())
+                    Polygon::new(
+                        c.iter().map(|&i| node(i)).collect::<Vec<_>>(),
+                        time_colour(mean).filled(),
+                    )
                 })
             }))
             .map_err(s)?;
@@ -154,7 +157,9 @@ impl Figure for FieldSnapshot<'_> {
         if let Some(psi) = streamfunction(t, f) {
             let (lo, hi) = psi
                 .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+                    (l.min(v), h.max(v))
+                });
             if hi - lo > 1e-12 {
                 let levels = 14;
                 for k in 1..levels {
@@ -171,7 +176,8 @@ impl Figure for FieldSnapshot<'_> {
         // the mesh nearest each lattice point within half a spacing gives
         // it), so that clustered rays do not crowd it
         let h = 2.0 * ext / 32.0;
-        let outline = |lp: &[u32]| -> Vec<(f64, f64)> { lp.iter().map(|&i| node(i as usize)).collect() };
+        let outline =
+            |lp: &[u32]| -> Vec<(f64, f64)> { lp.iter().map(|&i| node(i as usize)).collect() };
         let (wall, object) = (outline(&t.wall_loop), outline(&t.object_loop));
         let mut segments = Vec::new();
         for iy in 0..32 {
@@ -206,7 +212,10 @@ impl Figure for FieldSnapshot<'_> {
                 pts.push(p0);
             }
             chart
-                .draw_series(std::iter::once(PathElement::new(pts, BLACK.stroke_width(2))))
+                .draw_series(std::iter::once(PathElement::new(
+                    pts,
+                    BLACK.stroke_width(2),
+                )))
                 .map_err(s)?;
         }
         // the defects
