@@ -2,7 +2,9 @@
 //! fluid's order, the director, streamlines, defects, object and wall).
 
 use super::safety::FolderLock;
-use activenem_analyze::plot::field::{FieldSnapshot, Montage, save_montage, save_snapshot};
+use activenem_analyze::plot::field::{
+    FieldSnapshot, Montage, save_montage, save_movie, save_snapshot,
+};
 use activenem_schemas::proto;
 use activenem_schemas::recording::Recording;
 use activenem_schemas::tables::{DefectRow, ObjectRow, read_table, table_path};
@@ -27,37 +29,58 @@ pub struct PlotArgs {
     /// units, N from 1 to 12), three to a row, e.g. `--montage 240:300:6`.
     #[arg(long, value_name = "T0:T1:N")]
     pub montage: Option<String>,
+    /// An animated GIF of N frames evenly spaced from T0 to T1 (model time
+    /// units, N from 1 to 2000; each the recorded frame nearest its time),
+    /// e.g. `--movie 200:300:101`.
+    #[arg(long, value_name = "T0:T1:N")]
+    pub movie: Option<String>,
+    /// Frames per second of the movie (1 to 50).
+    #[arg(long, value_name = "F", default_value_t = 10.0)]
+    pub fps: f64,
     /// Output folder [default: <the recording's folder>/plots/fields].
     #[arg(short, long, value_name = "DIR")]
     pub output: Option<PathBuf>,
 }
 
-/// Parses `T0:T1:N`, naming the flag in every error.
-fn parse_montage(spec: &str) -> anyhow::Result<(f64, f64, usize)> {
+/// Parses `T0:T1:N` with N at most `max`, naming `flag` in every error.
+fn parse_range(flag: &str, spec: &str, max: usize) -> anyhow::Result<(f64, f64, usize)> {
     let parts: Vec<&str> = spec.split(':').collect();
     let [a, b, n] = parts[..] else {
-        bail!("--montage {spec}: expected T0:T1:N, e.g. 240:300:6");
+        bail!("{flag} {spec}: expected T0:T1:N, e.g. 240:300:6");
     };
     let num = |v: &str| -> anyhow::Result<f64> {
         v.trim()
             .parse::<f64>()
             .ok()
             .filter(|x| x.is_finite())
-            .with_context(|| format!("--montage {spec}: {v:?} is not a finite time"))
+            .with_context(|| format!("{flag} {spec}: {v:?} is not a finite time"))
     };
     let (t0, t1) = (num(a)?, num(b)?);
     let n: usize = n
         .trim()
         .parse()
         .ok()
-        .filter(|n| (1..=12).contains(n))
+        .filter(|n| (1..=max).contains(n))
         .with_context(|| {
-            format!("--montage {spec}: N = {n:?} must be a whole number from 1 to 12")
+            format!("{flag} {spec}: N = {n:?} must be a whole number from 1 to {max}")
         })?;
     if t1 < t0 {
-        bail!("--montage {spec}: T1 = {t1} is before T0 = {t0}");
+        bail!("{flag} {spec}: T1 = {t1} is before T0 = {t0}");
     }
     Ok((t0, t1, n))
+}
+
+/// N times evenly spaced from t0 to t1.
+fn spaced((t0, t1, n): (f64, f64, usize)) -> Vec<f64> {
+    (0..n)
+        .map(|k| {
+            if n == 1 {
+                t0
+            } else {
+                t0 + (t1 - t0) * k as f64 / (n - 1) as f64
+            }
+        })
+        .collect()
 }
 
 /// `activenem plot`.
@@ -66,7 +89,19 @@ pub fn plot(args: PlotArgs) -> anyhow::Result<ExitCode> {
         .recording
         .parent()
         .map_or_else(|| PathBuf::from("."), Path::to_path_buf);
-    let montage = args.montage.as_deref().map(parse_montage).transpose()?;
+    let montage = args
+        .montage
+        .as_deref()
+        .map(|s| parse_range("--montage", s, 12))
+        .transpose()?;
+    let movie = args
+        .movie
+        .as_deref()
+        .map(|s| parse_range("--movie", s, 2000))
+        .transpose()?;
+    if !(args.fps.is_finite() && (1.0..=50.0).contains(&args.fps)) {
+        bail!("--fps {}: frames per second must be from 1 to 50", args.fps);
+    }
     if let Some(t) = args.times.iter().find(|t| !t.is_finite()) {
         bail!("--t {t}: a snapshot time must be finite");
     }
@@ -94,21 +129,13 @@ pub fn plot(args: PlotArgs) -> anyhow::Result<ExitCode> {
     } else {
         Vec::new()
     };
-    // the requested times: snapshots, then the montage's
+    // the requested times: snapshots, then the montage's, then the movie's
     let mut wanted: Vec<f64> = args.times.clone();
-    let montage_times: Vec<f64> = montage.map_or_else(Vec::new, |(t0, t1, n)| {
-        (0..n)
-            .map(|k| {
-                if n == 1 {
-                    t0
-                } else {
-                    t0 + (t1 - t0) * k as f64 / (n - 1) as f64
-                }
-            })
-            .collect()
-    });
-    let last_only = wanted.is_empty() && montage_times.is_empty();
+    let montage_times = montage.map_or_else(Vec::new, spaced);
+    let movie_times = movie.map_or_else(Vec::new, spaced);
+    let last_only = wanted.is_empty() && montage_times.is_empty() && movie_times.is_empty();
     wanted.extend(&montage_times);
+    wanted.extend(&movie_times);
     // one pass over the frames keeps the nearest to each wanted time
     let mut best: Vec<Option<(f64, usize, proto::Frame)>> = vec![None; wanted.len()];
     let mut last: Option<(usize, proto::Frame)> = None;
@@ -166,7 +193,7 @@ pub fn plot(args: PlotArgs) -> anyhow::Result<ExitCode> {
         draw_one(*index, frame)?;
     }
     if let Some((t0, t1, n)) = montage {
-        let panels: Vec<FieldSnapshot> = best[n_snap..]
+        let panels: Vec<FieldSnapshot> = best[n_snap..n_snap + montage_times.len()]
             .iter()
             .flatten()
             .map(|(_, index, frame)| {
@@ -184,6 +211,25 @@ pub fn plot(args: PlotArgs) -> anyhow::Result<ExitCode> {
         }
         let stem = out.join(format!("montage_t{t0}-{t1}_n{n}"));
         written.extend(save_montage(&Montage { panels }, &stem)?);
+    }
+    if let Some((t0, t1, n)) = movie {
+        let from = n_snap + montage_times.len();
+        let frames: Vec<FieldSnapshot> = best[from..]
+            .iter()
+            .flatten()
+            .map(|(_, index, frame)| {
+                let (defects, title) = marks(*index, frame);
+                FieldSnapshot {
+                    topology: &topology,
+                    frame,
+                    defects,
+                    title,
+                }
+            })
+            .collect();
+        let path = out.join(format!("movie_t{t0}-{t1}_n{n}.gif"));
+        let delay = (1000.0 / args.fps).round() as u32;
+        written.push(save_movie(&frames, &path, delay)?);
     }
     if written.is_empty() {
         bail!("{}: no frames to draw", args.recording.display());

@@ -751,7 +751,27 @@ fn plot_draws_snapshots_and_a_montage() {
     assert!(png.ends_with(&[0x49, 0x45, 0x4e, 0x44, 0xae, 0x42, 0x60, 0x82]));
     let svg = std::fs::read_to_string(fields.join("field_t1.0.svg")).unwrap();
     assert!(svg.contains("t = 1.0") && svg.trim_end().ends_with("</svg>"));
+    // a movie of 5 frames: a looping GIF, complete (its trailer byte)
+    let o = activenem(
+        &[
+            "plot",
+            mcap.to_str().unwrap(),
+            "--movie",
+            "0:2:5",
+            "--fps",
+            "5",
+        ],
+        tmp.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let gif = std::fs::read(fields.join("movie_t0-2_n5.gif")).unwrap();
+    assert!(gif.starts_with(b"GIF89a") && gif.ends_with(&[0x3b]));
+    // five image descriptors (0x2c after a graphic control block's end)
+    let frames = gif.windows(2).filter(|w| w == &[0x00, 0x2c]).count();
+    assert!(frames >= 5, "{frames} frames");
     for (flag, bad) in [
+        ("--movie", "0:2:5000"),
+        ("--fps", "0"),
         ("--montage", "0:2:99"),
         ("--montage", "2:0:3"),
         ("--montage", "a:2:3"),

@@ -11,10 +11,11 @@
 //! the lab-frame streamlines; they are drawn by marching squares on the
 //! cells between neighbouring nodes.
 
-use super::{Figure, s, save, time_colour};
+use super::{Figure, register_fonts, s, save, time_colour};
 use crate::error::AnalyzeError;
 use activenem_schemas::mesh::MeshTopology;
 use activenem_schemas::proto;
+use activenem_schemas::staged::Staged;
 use activenem_schemas::tables::DefectRow;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -300,6 +301,34 @@ pub fn save_montage(m: &Montage, stem: &Path) -> Result<Vec<PathBuf>, AnalyzeErr
     let cols = m.panels.len().clamp(1, 3) as u32;
     let rows = m.panels.len().div_ceil(cols as usize).max(1) as u32;
     save(m, stem, (cols * 560, rows * 520))
+}
+
+/// Writes `frames` as an animated GIF at `path` (looping, `delay_ms`
+/// milliseconds per frame, 720 x 660 pixels), replacing an old file only
+/// once complete.
+pub fn save_movie(
+    frames: &[FieldSnapshot],
+    path: &Path,
+    delay_ms: u32,
+) -> Result<PathBuf, AnalyzeError> {
+    register_fonts();
+    let err = |message: String| AnalyzeError::Plot {
+        path: path.to_path_buf(),
+        message,
+    };
+    let mut staged = Staged::new();
+    let tmp = staged.stage(path);
+    {
+        let root = BitMapBackend::gif(&tmp, (720, 660), delay_ms)
+            .map_err(|e| err(e.to_string()))?
+            .into_drawing_area();
+        for f in frames {
+            f.draw(&root).map_err(err)?;
+            root.present().map_err(|e| err(e.to_string()))?;
+        }
+    }
+    staged.commit().map_err(|(_, e)| err(e.to_string()))?;
+    Ok(path.to_path_buf())
 }
 
 #[cfg(test)]
