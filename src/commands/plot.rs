@@ -5,6 +5,7 @@ use super::safety::FolderLock;
 use activenem_analyze::plot::field::{
     FieldSnapshot, Montage, save_montage, save_movie, save_snapshot,
 };
+use activenem_schemas::mesh::MeshTopology;
 use activenem_schemas::proto;
 use activenem_schemas::recording::Recording;
 use activenem_schemas::tables::{DefectRow, ObjectRow, read_table, table_path};
@@ -193,19 +194,11 @@ pub fn plot(args: PlotArgs) -> anyhow::Result<ExitCode> {
         draw_one(*index, frame)?;
     }
     if let Some((t0, t1, n)) = montage {
-        let panels: Vec<FieldSnapshot> = best[n_snap..n_snap + montage_times.len()]
-            .iter()
-            .flatten()
-            .map(|(_, index, frame)| {
-                let (defects, title) = marks(*index, frame);
-                FieldSnapshot {
-                    topology: &topology,
-                    frame,
-                    defects,
-                    title,
-                }
-            })
-            .collect();
+        let panels = panels(
+            &topology,
+            &best[n_snap..n_snap + montage_times.len()],
+            &marks,
+        );
         if panels.is_empty() {
             bail!("{}: no frames to draw", args.recording.display());
         }
@@ -214,19 +207,7 @@ pub fn plot(args: PlotArgs) -> anyhow::Result<ExitCode> {
     }
     if let Some((t0, t1, n)) = movie {
         let from = n_snap + montage_times.len();
-        let frames: Vec<FieldSnapshot> = best[from..]
-            .iter()
-            .flatten()
-            .map(|(_, index, frame)| {
-                let (defects, title) = marks(*index, frame);
-                FieldSnapshot {
-                    topology: &topology,
-                    frame,
-                    defects,
-                    title,
-                }
-            })
-            .collect();
+        let frames = panels(&topology, &best[from..], &marks);
         let path = out.join(format!("movie_t{t0}-{t1}_n{n}.gif"));
         let delay = (1000.0 / args.fps).round() as u32;
         written.push(save_movie(&frames, &path, delay)?);
@@ -238,4 +219,28 @@ pub fn plot(args: PlotArgs) -> anyhow::Result<ExitCode> {
         println!("wrote {}", p.display());
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// What a frame's picture is marked with: its defects and its title.
+type Marks<'m> = dyn Fn(usize, &proto::Frame) -> (Vec<DefectRow>, String) + 'm;
+
+/// The frames kept for a range of times, ready to draw.
+fn panels<'a>(
+    topology: &'a MeshTopology,
+    slots: &'a [Option<(f64, usize, proto::Frame)>],
+    marks: &Marks,
+) -> Vec<FieldSnapshot<'a>> {
+    slots
+        .iter()
+        .flatten()
+        .map(|(_, index, frame)| {
+            let (defects, title) = marks(*index, frame);
+            FieldSnapshot {
+                topology,
+                frame,
+                defects,
+                title,
+            }
+        })
+        .collect()
 }
