@@ -29,7 +29,8 @@ use crate::input::{Run, ViewError};
 use crate::scene::{self, Vec3};
 use re_sdk::RecordingStream;
 use re_sdk::blueprint::{
-    Blueprint, ContainerLike, Horizontal, Spatial3DView, TextLogView, TimeSeriesView, Vertical,
+    Blueprint, ContainerLike, Horizontal, Spatial3DView, TextLogView, TimePanel, TimeSeriesView,
+    Vertical,
 };
 use re_sdk::log::TimeColumn;
 use re_sdk_types::archetypes::{
@@ -147,6 +148,11 @@ pub fn blueprint(with_tables: bool) -> Blueprint {
         plots.push(series("defects", "/plots/defects"));
         plots.push(TextLogView::new("events").with_origin("/events").into());
     }
+    // The viewer opens at the end of the run (the outcome, with the
+    // defects of the last frame), on the simulated-time timeline.
+    let time = TimePanel::new()
+        .with_timeline(TIME)
+        .with_play_state(re_sdk::blueprint::components::PlayState::Following);
     Blueprint::new(Horizontal::new([
         Vertical::new([
             spatial("lam1", "/world/fluid/director_angle"),
@@ -155,6 +161,7 @@ pub fn blueprint(with_tables: bool) -> Blueprint {
         .into(),
         Vertical::new(plots).into(),
     ]))
+    .with_time_panel(time)
 }
 
 /// Replays `run` into `sink`: see the module docs for what is logged.
