@@ -132,7 +132,14 @@ pub fn simulate(
     let toml_path = dir.join("scenario.toml");
     staged
         .write(&toml_path, scenario.to_toml().as_bytes())
-        .with_context(|| format!("writing {}", toml_path.display()))?;
+        .with_context(|| {
+            format!(
+                "writing {}; the complete recording stays in {} and {} is untouched",
+                toml_path.display(),
+                partial.display(),
+                mcap.display()
+            )
+        })?;
     std::fs::rename(&partial, &mcap)
         .with_context(|| format!("moving {} to {}", partial.display(), mcap.display()))?;
     staged.commit().map_err(|(path, e)| {

@@ -264,7 +264,7 @@ fn start(args: SweepArgs) -> anyhow::Result<ExitCode> {
                 println!(
                     "interrupted: rerun the same command to continue (interrupted runs resume from their checkpoints)"
                 );
-                ExitCode::from(task::INTERRUPTED)
+                ExitCode::from(super::safety::INTERRUPTED)
             } else if statuses
                 .iter()
                 .zip(&plan.points)

@@ -3,7 +3,7 @@
 //! the previous link of a chain), track, analyze; its status file records
 //! the outcome and the manifest is rebuilt.
 
-use crate::commands::safety::FolderLock;
+use crate::commands::safety::{FolderLock, INTERRUPTED};
 use crate::commands::sim;
 use activenem_schemas::recording::Recording;
 use activenem_schemas::scenario::Scenario;
@@ -13,9 +13,6 @@ use activenem_sweep::spec::Point;
 use anyhow::{Context, anyhow, bail};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-
-/// Exit code of a task stopped by Ctrl-C / SIGINT (resumable).
-pub const INTERRUPTED: u8 = 130;
 
 fn host() -> Option<String> {
     std::fs::read_to_string("/proc/sys/kernel/hostname")
