@@ -348,7 +348,7 @@ table!(
     /// Frame.
     frame: u64,
     /// pair_formation, pair_annihilation, object_emission, object_absorption,
-    /// wall_emission, wall_absorption, unbalanced.
+    /// wall_emission, wall_absorption, gap_transfer, unbalanced.
     kind: String,
     /// bulk, object or wall.
     place: String,

@@ -16,6 +16,7 @@
 //! | absorbed by the object | `+q` | 0 |
 //! | emitted by the wall | 0 | `+q` |
 //! | absorbed by the wall | 0 | `-q` |
+//! | across the gap, object to wall (or `-q` wall to object) | `-q` | `-q` |
 //!
 //! (a `-1/2` emitted from the object raises `m_o` by `1/2`). Births and
 //! deaths are first paired (opposite charges within
@@ -24,9 +25,16 @@
 //! object or the wall is given to that boundary (to the one whose measured
 //! change it helps explain if both are near, else the nearer). The sum of the
 //! changes so assigned is then compared with the measured `dm_o` and
-//! `dm_wall` of the frame: a mismatch marks that boundary's events
-//! unbalanced and adds an `unbalanced` event carrying the residual. A lone
-//! birth or death far from both boundaries is `unbalanced` too.
+//! `dm_wall` of the frame. Equal residuals of `m_o` and `m_wall` with
+//! nothing in the bulk to explain them are a half-defect that crossed the gap
+//! between the object and the wall within the interval (the object near
+//! contact: the crossing is faster than an output interval): one
+//! `gap_transfer` event carrying both changes, balanced (the sign of the
+//! changes does not tell a `+1/2` going to the wall from a `-1/2` coming
+//! from it, and its position is not observed: NaN). Any other mismatch
+//! marks that boundary's events unbalanced and adds an `unbalanced` event
+//! carrying the residual. A lone birth or death far from both boundaries is
+//! `unbalanced` too.
 
 use crate::assign::Assignment;
 
@@ -45,6 +53,9 @@ pub enum EventKind {
     WallEmission,
     /// A defect absorbed by the wall.
     WallAbsorption,
+    /// A half-defect that crossed the gap between object and wall within
+    /// one interval (`m_o` and `m_wall` change together).
+    GapTransfer,
     /// A change of charge nothing explains.
     Unbalanced,
 }
@@ -59,6 +70,7 @@ impl EventKind {
             EventKind::ObjectAbsorption => "object_absorption",
             EventKind::WallEmission => "wall_emission",
             EventKind::WallAbsorption => "wall_absorption",
+            EventKind::GapTransfer => "gap_transfer",
             EventKind::Unbalanced => "unbalanced",
         }
     }
@@ -73,6 +85,8 @@ pub enum Place {
     Object,
     /// At the container wall.
     Wall,
+    /// In the gap between the object and the wall.
+    Gap,
 }
 
 impl Place {
@@ -82,6 +96,7 @@ impl Place {
             Place::Bulk => "bulk",
             Place::Object => "object",
             Place::Wall => "wall",
+            Place::Gap => "gap",
         }
     }
 }
@@ -250,7 +265,8 @@ impl Classifier {
                 (Place::Object, false) => (EventKind::ObjectAbsorption, obj_dh, 0),
                 (Place::Wall, true) => (EventKind::WallEmission, 0, wall_dh),
                 (Place::Wall, false) => (EventKind::WallAbsorption, 0, wall_dh),
-                (Place::Bulk, _) => (EventKind::Unbalanced, 0, 0),
+                // a lone change is never placed in the gap (above)
+                (Place::Bulk | Place::Gap, _) => (EventKind::Unbalanced, 0, 0),
             };
             rest_o -= dh_o_e;
             rest_w -= dh_w_e;
@@ -267,6 +283,21 @@ impl Classifier {
             });
         }
         self.lone = lone_deaths;
+        // what is left of m_o and m_wall together crossed the gap
+        if rest_o != 0 && rest_o == rest_w {
+            out.push(Event {
+                kind: EventKind::GapTransfer,
+                place: Place::Gap,
+                track_a: None,
+                track_b: None,
+                x: f64::NAN,
+                y: f64::NAN,
+                dh_o: rest_o,
+                dh_wall: rest_w,
+                balanced: true,
+            });
+            (rest_o, rest_w) = (0, 0);
+        }
         // the measured changes must be explained exactly
         for (rest, place) in [(rest_o, Place::Object), (rest_w, Place::Wall)] {
             if rest == 0 {
@@ -319,6 +350,39 @@ mod tests {
             &mut out,
         );
         out
+    }
+
+    /// m_o and m_wall falling by 1/2 together with no birth or death: a
+    /// +1/2 that left the object and reached the wall within one interval
+    /// (it was two `unbalanced` events); a lone m_o change stays unbalanced.
+    #[test]
+    fn a_crossing_of_the_gap_is_one_balanced_event() {
+        let e = one(&[], &[], -1, -1);
+        assert_eq!(e.len(), 1, "{e:?}");
+        assert_eq!(
+            (
+                e[0].kind,
+                e[0].place,
+                e[0].dh_o,
+                e[0].dh_wall,
+                e[0].balanced
+            ),
+            (EventKind::GapTransfer, Place::Gap, -1, -1, true)
+        );
+        let e = one(&[], &[], 1, 1);
+        assert_eq!(
+            (e[0].kind, e[0].dh_o, e[0].balanced),
+            (EventKind::GapTransfer, 1, true)
+        );
+        // unequal changes are not a crossing
+        let e = one(&[], &[], -1, 0);
+        assert!(
+            e.iter()
+                .all(|e| e.kind == EventKind::Unbalanced && !e.balanced),
+            "{e:?}"
+        );
+        let e = one(&[], &[], -1, 1);
+        assert!(e.iter().all(|e| e.kind == EventKind::Unbalanced), "{e:?}");
     }
 
     #[test]

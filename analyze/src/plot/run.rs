@@ -279,13 +279,14 @@ impl Figure for ChargeFigure<'_> {
 }
 
 /// Rows of the event raster: (class, place).
-pub const RASTER_ROWS: [&str; 8] = [
+pub const RASTER_ROWS: [&str; 9] = [
     "formation, bulk",
     "formation, object",
     "formation, wall",
     "annihilation, bulk",
     "absorption, object",
     "absorption, wall",
+    "across the gap",
     "unbalanced",
     "other",
 ];
@@ -299,13 +300,15 @@ pub fn raster_row(e: &Event) -> usize {
         "annihilation"
     } else if e.kind.ends_with("absorption") {
         "absorption"
-    } else if e.kind == "unbalanced" {
+    } else if e.kind == "gap_transfer" {
         return 6;
-    } else {
+    } else if e.kind == "unbalanced" {
         return 7;
+    } else {
+        return 8;
     };
     let name = format!("{class}, {}", e.place);
-    RASTER_ROWS.iter().position(|r| *r == name).unwrap_or(7)
+    RASTER_ROWS.iter().position(|r| *r == name).unwrap_or(8)
 }
 
 struct EventFigure<'a> {
