@@ -21,6 +21,10 @@
 //! (a `-1/2` emitted from the object raises `m_o` by `1/2`). Births and
 //! deaths are first paired (opposite charges within
 //! [`crate::TrackParams::pair_distance`], by a minimum-distance assignment);
+//! those left that are farther than `boundary_distance` from both
+//! boundaries, which no boundary can explain, are then paired at any
+//! distance (a pair that separated or met faster than `pair_distance` per
+//! interval);
 //! each lone one within [`crate::TrackParams::boundary_distance`] of the
 //! object or the wall is given to that boundary (to the one whose measured
 //! change it helps explain if both are near, else the nearer). The sum of the
@@ -201,6 +205,37 @@ impl Classifier {
         }
     }
 
+    /// Pairs the opposite charges among the `lone` changes of `list` that
+    /// are farther than `boundary_distance` from both boundaries, at any
+    /// distance; returns the lone ones left.
+    fn far_pairs(
+        &mut self,
+        list: &[Change],
+        lone: Vec<usize>,
+        kind: EventKind,
+        params: &crate::TrackParams,
+        out: &mut Vec<Event>,
+    ) -> Vec<usize> {
+        let bd = params.boundary_distance;
+        let far: Vec<usize> = lone
+            .iter()
+            .copied()
+            .filter(|&i| list[i].d_object > bd && list[i].d_wall > bd)
+            .collect();
+        if far.len() < 2 {
+            return lone;
+        }
+        let sub: Vec<Change> = far.iter().map(|&i| list[i]).collect();
+        self.pairs(&sub, kind, f64::INFINITY, out);
+        let paired: Vec<usize> = far
+            .iter()
+            .zip(&self.paired)
+            .filter(|(_, p)| **p)
+            .map(|(&i, _)| i)
+            .collect();
+        lone.into_iter().filter(|i| !paired.contains(i)).collect()
+    }
+
     /// Classifies `births` and `deaths` between two frames whose measured
     /// changes of `m_o`, `m_wall` are `dh_o`, `dh_wall` (half-units),
     /// appending the events to `out`.
@@ -226,6 +261,19 @@ impl Classifier {
         self.lone
             .extend((0..deaths.len()).filter(|&i| !self.paired[i]));
         let lone_deaths = std::mem::take(&mut self.lone);
+        // lone ones far from both boundaries cannot be the object's or the
+        // wall's: charge conservation pairs opposite ones among them at any
+        // distance (a pair that separated, or met, faster than
+        // pair_distance per interval), least total distance first
+        let lone_births =
+            self.far_pairs(births, lone_births, EventKind::PairFormation, params, out);
+        let lone_deaths = self.far_pairs(
+            deaths,
+            lone_deaths,
+            EventKind::PairAnnihilation,
+            params,
+            out,
+        );
         // lone changes, nearest to a boundary first (ties in list order)
         let mut lone: Vec<(bool, usize)> = lone_births
             .iter()
@@ -355,6 +403,37 @@ mod tests {
     /// m_o and m_wall falling by 1/2 together with no birth or death: a
     /// +1/2 that left the object and reached the wall within one interval
     /// (it was two `unbalanced` events); a lone m_o change stays unbalanced.
+    /// A +1/2 and a -1/2 born 0.7 apart in the bulk (farther than
+    /// pair_distance 0.5: the pair separated within one interval) are one
+    /// pair formation, balanced (they were two unbalanced events); one near
+    /// the object is still the object's.
+    #[test]
+    fn a_pair_that_separated_fast_is_still_a_pair() {
+        let births = [change(0, 1, 0.0, 1.0, 1.0), change(1, -1, 0.7, 1.0, 1.0)];
+        let e = one(&births, &[], 0, 0);
+        assert_eq!(e.len(), 1, "{e:?}");
+        assert_eq!(
+            (e[0].kind, e[0].track_a, e[0].track_b, e[0].balanced),
+            (EventKind::PairFormation, Some(0), Some(1), true)
+        );
+        assert!((e[0].x - 0.35).abs() < 1e-15);
+        let deaths = [change(0, -1, 0.0, 1.0, 1.0), change(1, 1, 0.8, 1.0, 1.0)];
+        let e = one(&[], &deaths, 0, 0);
+        assert_eq!(
+            (e.len(), e[0].kind, e[0].balanced),
+            (1, EventKind::PairAnnihilation, true)
+        );
+        // a -1/2 emitted by the object while a +1/2 appears far away: the
+        // object's emission stands, the far one stays unexplained
+        let births = [change(0, -1, 0.0, 0.05, 1.0), change(1, 1, 0.9, 1.0, 1.0)];
+        let e = one(&births, &[], 1, 0);
+        assert!(
+            e.iter().any(|e| e.kind == EventKind::ObjectEmission),
+            "{e:?}"
+        );
+        assert!(e.iter().any(|e| e.kind == EventKind::Unbalanced), "{e:?}");
+    }
+
     #[test]
     fn a_crossing_of_the_gap_is_one_balanced_event() {
         let e = one(&[], &[], -1, -1);
