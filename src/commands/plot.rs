@@ -115,7 +115,20 @@ pub fn plot(args: PlotArgs) -> anyhow::Result<ExitCode> {
         .with_context(|| format!("{}: no mesh topology to draw on", args.recording.display()))?;
     let tables = args.tables.clone().unwrap_or_else(|| folder.clone());
     let defects: Vec<DefectRow> = if table_path::<DefectRow>(&tables).exists() {
-        read_table(&table_path::<DefectRow>(&tables))?.0
+        let (rows, meta) = read_table(&table_path::<DefectRow>(&tables))?;
+        if meta.source_hash != rec.sha256 {
+            // tables of another recording (an older run in the same folder)
+            // would put defects where this recording has none
+            bail!(
+                "{}: the tables there were made from another recording (source hash {}, \
+                 this one {}); run `activenem track {}` or give --tables",
+                tables.display(),
+                meta.source_hash,
+                rec.sha256,
+                args.recording.display()
+            );
+        }
+        rows
     } else {
         if args.tables.is_some() {
             bail!(

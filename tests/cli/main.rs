@@ -769,6 +769,31 @@ fn plot_draws_snapshots_and_a_montage() {
     // five image descriptors (0x2c after a graphic control block's end)
     let frames = gif.windows(2).filter(|w| w == &[0x00, 0x2c]).count();
     assert!(frames >= 5, "{frames} frames");
+    // the tables of another recording are refused, not drawn on this one
+    let other = tmp.path().join("other");
+    let o = activenem(
+        &[
+            "run",
+            scene.to_str().unwrap(),
+            "-o",
+            other.to_str().unwrap(),
+            "--set",
+            "run.t_end=1",
+        ],
+        tmp.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = activenem(
+        &[
+            "plot",
+            mcap.to_str().unwrap(),
+            "--tables",
+            other.to_str().unwrap(),
+        ],
+        tmp.path(),
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("another recording"), "{}", stderr(&o));
     for (flag, bad) in [
         ("--movie", "0:2:5000"),
         ("--fps", "0"),
