@@ -11,7 +11,10 @@
 //! - [`ogrid`]: how the O-grid's nodes and elements are numbered
 //!   ([`ogrid::OGrid`]), and the one [`ogrid::Resolution`] with the ranges
 //!   every stage accepts.
+//! - [`tensor`]: the orientation tensor's smaller eigenvalue, order and
+//!   director angle.
 
 pub mod element;
 pub mod geometry;
 pub mod ogrid;
+pub mod tensor;

@@ -515,8 +515,6 @@ fn sim_stops_on_sigterm_with_a_checkpoint_and_resumes_bit_for_bit() {
     );
 }
 
-/// A negative `--ro` reaches the range check (a clear error naming the flag
-/// and the range) rather than clap's "unexpected argument".
 /// The smoke scene simulated into `cwd/run`: the scene file and the folder.
 fn smoke_run(cwd: &Path) -> (std::path::PathBuf, std::path::PathBuf) {
     let scene = scenarios().join("circle_fixed_point_smoke.toml");
@@ -527,6 +525,20 @@ fn smoke_run(cwd: &Path) -> (std::path::PathBuf, std::path::PathBuf) {
     );
     assert!(o.status.success(), "{}", stderr(&o));
     (scene, dir)
+}
+
+/// `activenem run` of the smoke scene (with `--set` for each of `sets`)
+/// into `cwd/name`: the folder, with its recording, tables and report.
+fn tracked_smoke_run(cwd: &Path, name: &str, sets: &[&str]) -> std::path::PathBuf {
+    let scene = scenarios().join("circle_fixed_point_smoke.toml");
+    let dir = cwd.join(name);
+    let mut args = vec!["run", scene.to_str().unwrap(), "-o", dir.to_str().unwrap()];
+    for s in sets {
+        args.extend(["--set", s]);
+    }
+    let o = activenem(&args, cwd);
+    assert!(o.status.success(), "{}", stderr(&o));
+    dir
 }
 
 /// A resume the checkpoint refuses (another dt) leaves its input as it
@@ -669,6 +681,8 @@ fn a_resume_that_cannot_write_leaves_the_good_recording() {
     assert_eq!(std::fs::read(&mcap).unwrap(), before, "run.mcap changed");
 }
 
+/// A negative `--ro` reaches the range check (a clear error naming the flag
+/// and the range) rather than clap's "unexpected argument".
 #[test]
 fn resistance_rejects_a_negative_offset_naming_the_flag() {
     let tmp = tempfile::tempdir().unwrap();
@@ -684,13 +698,7 @@ fn resistance_rejects_a_negative_offset_naming_the_flag() {
 #[test]
 fn analyze_window_is_the_last_t_time_units() {
     let tmp = tempfile::tempdir().unwrap();
-    let scene = scenarios().join("circle_fixed_point_smoke.toml");
-    let dir = tmp.path().join("run");
-    let o = activenem(
-        &["run", scene.to_str().unwrap(), "-o", dir.to_str().unwrap()],
-        tmp.path(),
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+    let dir = tracked_smoke_run(tmp.path(), "run", &[]);
     let o = activenem(
         &["analyze", dir.to_str().unwrap(), "--window", "1.5"],
         tmp.path(),
@@ -719,13 +727,7 @@ fn analyze_window_is_the_last_t_time_units() {
 #[test]
 fn plot_draws_snapshots_and_a_montage() {
     let tmp = tempfile::tempdir().unwrap();
-    let scene = scenarios().join("circle_fixed_point_smoke.toml");
-    let dir = tmp.path().join("run");
-    let o = activenem(
-        &["run", scene.to_str().unwrap(), "-o", dir.to_str().unwrap()],
-        tmp.path(),
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+    let dir = tracked_smoke_run(tmp.path(), "run", &[]);
     let mcap = dir.join("run.mcap");
     let o = activenem(&["plot", mcap.to_str().unwrap()], tmp.path());
     assert!(o.status.success(), "{}", stderr(&o));
@@ -770,19 +772,7 @@ fn plot_draws_snapshots_and_a_montage() {
     let frames = gif.windows(2).filter(|w| w == &[0x00, 0x2c]).count();
     assert!(frames >= 5, "{frames} frames");
     // the tables of another recording are refused, not drawn on this one
-    let other = tmp.path().join("other");
-    let o = activenem(
-        &[
-            "run",
-            scene.to_str().unwrap(),
-            "-o",
-            other.to_str().unwrap(),
-            "--set",
-            "run.t_end=1",
-        ],
-        tmp.path(),
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+    let other = tracked_smoke_run(tmp.path(), "other", &["run.t_end=1"]);
     let o = activenem(
         &[
             "plot",

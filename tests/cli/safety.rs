@@ -8,7 +8,7 @@
 //! read-only. Mounting needs root (CI runs as root); elsewhere these tests
 //! say so and do nothing.
 
-use super::{activenem, bin, scenarios, stderr};
+use super::{bin, scenarios, stderr, tracked_smoke_run};
 use activenem_schemas::recording::Recording;
 use std::collections::BTreeMap;
 use std::io::Write as _;
@@ -168,17 +168,7 @@ fn check_rule(what: &str, root: &Path, before: &BTreeMap<PathBuf, Vec<u8>>, o: &
 /// A finished run folder `run` (scene, tables, plots, report) and a
 /// finished sweep `sweep` (the 4-point smoke grid) under `dir`.
 fn finished_folders(dir: &Path) -> PathBuf {
-    let scene = scenarios().join("circle_fixed_point_smoke.toml");
-    let o = activenem(
-        &[
-            "run",
-            scene.to_str().unwrap(),
-            "-o",
-            dir.join("run").to_str().unwrap(),
-        ],
-        dir,
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+    tracked_smoke_run(dir, "run", &[]);
     let sweep = scenarios().join("../sweeps/smoke_grid.toml");
     let o = Command::new(bin())
         .args(["sweep", sweep.to_str().unwrap(), "-j", "1", "-o"])

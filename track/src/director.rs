@@ -17,17 +17,7 @@
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
-/// Director angle in `(-pi/2, pi/2]` from `D11`, `D12` (with `D22 = 1 - D11`).
-#[inline]
-pub fn director_angle(d11: f64, d12: f64) -> f64 {
-    0.5 * (2.0 * d12).atan2(2.0 * d11 - 1.0)
-}
-
-/// The smaller eigenvalue of `D` (`D22 = 1 - D11`).
-#[inline]
-pub fn lam1(d11: f64, d12: f64) -> f64 {
-    0.5 - (d11 - 0.5).hypot(d12)
-}
+pub use activenem_ground::tensor::{director_angle, lam1};
 
 /// The integer `n` with `(theta_q - theta_p) - pi n` in `(-pi/2, pi/2]`, for
 /// angles in `(-pi/2, pi/2]`.

@@ -17,18 +17,7 @@ pub type Vec3 = [f32; 3];
 /// An RGBA colour.
 pub type Rgba = [u8; 4];
 
-/// The smaller eigenvalue of `D` (`D22 = 1 - D11`): 0 fully ordered, 1/2
-/// isotropic (and at a defect core).
-#[inline]
-pub fn lam1(d11: f64, d12: f64) -> f64 {
-    0.5 - (d11 - 0.5).hypot(d12)
-}
-
-/// Director angle in `(-pi/2, pi/2]` from `D11`, `D12`.
-#[inline]
-pub fn director_angle(d11: f64, d12: f64) -> f64 {
-    0.5 * (2.0 * d12).atan2(2.0 * d11 - 1.0)
-}
+pub use activenem_ground::tensor::{director_angle, lam1};
 
 /// The paper's lam1 colour map: black at 0 to green at 0.5 (clamped).
 pub fn lam1_colour(l: f64) -> Rgba {

@@ -13,6 +13,7 @@
 
 use super::{Figure, register_fonts, s, save, time_colour};
 use crate::error::AnalyzeError;
+use activenem_ground::tensor::{director_angle, order};
 use activenem_schemas::mesh::MeshTopology;
 use activenem_schemas::proto;
 use activenem_schemas::staged::Staged;
@@ -31,16 +32,6 @@ pub struct FieldSnapshot<'a> {
     pub defects: Vec<DefectRow>,
     /// The title.
     pub title: String,
-}
-
-/// The order S = lam2 - lam1 of D = [[d11, d12], [d12, 1 - d11]].
-pub fn order(d11: f64, d12: f64) -> f64 {
-    (2.0 * d11 - 1.0).hypot(2.0 * d12)
-}
-
-/// Director angle (radians, in (-pi/2, pi/2]).
-fn director(d11: f64, d12: f64) -> f64 {
-    0.5 * (2.0 * d12).atan2(2.0 * d11 - 1.0)
 }
 
 /// The streamfunction at every node (zero on the wall), or None without a
@@ -197,7 +188,7 @@ impl Figure for FieldSnapshot<'_> {
                 if bd > 0.25 * h * h {
                     continue;
                 }
-                let th = director(f.d11[best], f.d12[best]);
+                let th = director_angle(f.d11[best], f.d12[best]);
                 let (dx, dy) = (0.4 * h * th.cos(), 0.4 * h * th.sin());
                 segments.push(PathElement::new(
                     vec![(px - dx, py - dy), (px + dx, py + dy)],
@@ -362,14 +353,5 @@ mod tests {
             // integrand: u_x dy - u_y dx = -omega r dr
             assert!((p - exact).abs() < 1e-12, "node {i}: {p} against {exact}");
         }
-    }
-
-    #[test]
-    fn order_and_director_of_known_tensors() {
-        // isotropic, aligned along x, along y, at 45 degrees
-        assert_eq!(order(0.5, 0.0), 0.0);
-        assert!((order(1.0, 0.0) - 1.0).abs() < 1e-15);
-        assert!((director(0.0, 0.0).abs() - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
-        assert!((director(0.5, 0.5) - std::f64::consts::FRAC_PI_4).abs() < 1e-15);
     }
 }

@@ -105,11 +105,8 @@ pub const NODE_LAM1_TOL: f64 = -1e-12;
 pub const POINT_LAM1_TOL: f64 = -1e-13;
 
 /// `lam1 = 1/2 - |D - I/2|` of `D = (d11, d12)` (below 0 outside the
-/// physical set).
-#[inline]
-pub fn lam1_of(d11: f64, d12: f64) -> f64 {
-    0.5 - (d11 - 0.5).hypot(d12)
-}
+/// physical set): [`activenem_ground::tensor::lam1`].
+pub use activenem_ground::tensor::lam1 as lam1_of;
 
 /// The nearest physical `D` to one outside the set (`lam1 < 0`): `D - I/2`
 /// scaled to radius 1/2, so `lam1 = 0` with the same director.
