@@ -8,7 +8,10 @@ a build whose resolved scenario gained keys still compares.
     python3 scripts/compare_runs.py RUN_A RUN_B [--frames N]
 
 --frames N compares only the first N messages of each topic (a longer run
-against a shorter one). Exits 0 when identical, 1 otherwise. Needs pyarrow
+against a shorter one). --prefix accepts a message of RUN_B that starts with
+RUN_A's bytes and goes on (RUN_B's build records fields RUN_A's did not:
+protobuf writes fields in the order of their numbers, so new fields come
+last). Exits 0 when identical, 1 otherwise. Needs pyarrow
 and mcap (pip install pyarrow mcap).
 """
 import argparse
@@ -50,7 +53,7 @@ def messages(path: Path, topic: str, limit: int | None):
             yield m.log_time, m.data
 
 
-def recordings(a: Path, b: Path, limit: int | None) -> bool:
+def recordings(a: Path, b: Path, limit: int | None, prefix: bool) -> bool:
     same = True
     for topic in ["/frame", "/object"]:
         ma = list(messages(a / "run.mcap", topic, limit))
@@ -58,12 +61,18 @@ def recordings(a: Path, b: Path, limit: int | None) -> bool:
         if len(ma) != len(mb):
             print(f"{topic}: {len(ma)} messages vs {len(mb)}")
             same = False
-        bad = [i for i, (x, y) in enumerate(zip(ma, mb)) if x != y]
+        def same_message(x, y):
+            if prefix:
+                return x[0] == y[0] and y[1][: len(x[1])] == x[1]
+            return x == y
+
+        bad = [i for i, (x, y) in enumerate(zip(ma, mb)) if not same_message(x, y)]
         if bad:
             print(f"{topic}: {len(bad)} messages differ, the first at index {bad[0]}")
             same = False
         else:
-            print(f"{topic}: {min(len(ma), len(mb))} messages identical")
+            what = "identical up to RUN_A's length" if prefix else "identical"
+            print(f"{topic}: {min(len(ma), len(mb))} messages {what}")
     return same
 
 
@@ -72,9 +81,10 @@ def main() -> int:
     ap.add_argument("a", type=Path)
     ap.add_argument("b", type=Path)
     ap.add_argument("--frames", type=int, default=None, help="compare only the first N frames and rows")
+    ap.add_argument("--prefix", action="store_true", help="RUN_B's messages may go on past RUN_A's (fields added since)")
     args = ap.parse_args()
     ok = tables(args.a, args.b, args.frames)
-    ok = recordings(args.a, args.b, args.frames) and ok
+    ok = recordings(args.a, args.b, args.frames, args.prefix) and ok
     print("identical" if ok else "DIFFERENT")
     return 0 if ok else 1
 

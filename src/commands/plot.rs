@@ -1,13 +1,15 @@
 //! `activenem plot`: field snapshots and montages of a recording (the
-//! fluid's order, the director, streamlines, defects, object and wall).
+//! fluid's order, the director, streamlines, defects, object and wall, the
+//! tractions on the object and its velocity).
 
 use super::safety::FolderLock;
 use activenem_analyze::plot::field::{
-    FieldSnapshot, Montage, save_montage, save_movie, save_snapshot,
+    FieldSnapshot, Montage, Surface, save_montage, save_movie, save_snapshot,
 };
 use activenem_schemas::mesh::MeshTopology;
 use activenem_schemas::proto;
 use activenem_schemas::recording::Recording;
+use activenem_schemas::scenario::Scenario;
 use activenem_schemas::tables::{DefectRow, ObjectRow, read_table, table_path};
 use anyhow::{Context, bail};
 use std::path::{Path, PathBuf};
@@ -186,14 +188,28 @@ pub fn plot(args: PlotArgs) -> anyhow::Result<ExitCode> {
             },
         )
     };
+    let physics = Scenario::from_toml_str(&rec.config.scenario_toml, &[])
+        .map(|s| s.physics)
+        .with_context(|| {
+            format!(
+                "{}: its recorded scenario does not read",
+                args.recording.display()
+            )
+        })?;
+    let arrows = Arrows {
+        physics: &physics,
+        objects: &rec.objects,
+    };
     let mut written = Vec::new();
     let mut draw_one = |index: usize, frame: &proto::Frame| -> anyhow::Result<()> {
         let (defects, title) = marks(index, frame);
+        let scales = arrows.scales(std::iter::once(frame));
         let snap = FieldSnapshot {
             topology: &topology,
             frame,
             defects,
             title,
+            surface: arrows.surface(frame, scales),
         };
         let stem = out.join(format!("field_t{:.1}", frame.t));
         written.extend(save_snapshot(&snap, &stem)?);
@@ -211,6 +227,7 @@ pub fn plot(args: PlotArgs) -> anyhow::Result<ExitCode> {
             &topology,
             &best[n_snap..n_snap + montage_times.len()],
             &marks,
+            &arrows,
         );
         if panels.is_empty() {
             bail!("{}: no frames to draw", args.recording.display());
@@ -220,7 +237,7 @@ pub fn plot(args: PlotArgs) -> anyhow::Result<ExitCode> {
     }
     if let Some((t0, t1, n)) = movie {
         let from = n_snap + montage_times.len();
-        let frames = panels(&topology, &best[from..], &marks);
+        let frames = panels(&topology, &best[from..], &marks, &arrows);
         let path = out.join(format!("movie_t{t0}-{t1}_n{n}.gif"));
         let delay = (1000.0 / args.fps).round() as u32;
         written.push(save_movie(&frames, &path, delay)?);
@@ -237,12 +254,71 @@ pub fn plot(args: PlotArgs) -> anyhow::Result<ExitCode> {
 /// What a frame's picture is marked with: its defects and its title.
 type Marks<'m> = dyn Fn(usize, &proto::Frame) -> (Vec<DefectRow>, String) + 'm;
 
-/// The frames kept for a range of times, ready to draw.
+/// The length of an active traction arrow at its largest, and of the
+/// velocity arrow at the run's largest speed (model length units; the
+/// object's radius is 1).
+const TRACTION_LENGTH: f64 = 0.3;
+const SPEED_LENGTH: f64 = 0.6;
+
+/// What the arrows on the object need: alpha at each time, the object's
+/// velocity.
+struct Arrows<'a> {
+    physics: &'a activenem_schemas::scenario::Physics,
+    objects: &'a [proto::ObjectState],
+}
+
+impl Arrows<'_> {
+    /// The object's velocity at the recorded state nearest `t`.
+    fn velocity(&self, t: f64) -> Option<(f64, f64)> {
+        let i = self.objects.partition_point(|o| o.t < t);
+        [i.checked_sub(1), Some(i)]
+            .into_iter()
+            .flatten()
+            .filter_map(|i| self.objects.get(i))
+            .min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs()))
+            .map(|o| (o.u_x, o.u_y))
+    }
+
+    /// The common arrow scales of a figure drawing `frames`: the largest
+    /// active traction there can be, `alpha / 2` (`D - I/2` has
+    /// eigenvalues `+-(1/2 - lam1)`), 0.3 long at the figure's largest
+    /// alpha, so that tractions compare across figures and the lubrication
+    /// pressure in a narrow gap does not shrink every other arrow to
+    /// nothing; and the run's largest speed 0.6 long (a settled object's
+    /// arrow is short in every figure). In model length units; 0 where
+    /// there is nothing to draw.
+    fn scales<'f>(&self, frames: impl Iterator<Item = &'f proto::Frame>) -> (f64, f64) {
+        let alpha = frames.fold(0.0f64, |m, f| m.max(self.physics.at(f.t).alpha.abs()));
+        let sp = self
+            .objects
+            .iter()
+            .map(|o| o.u_x.hypot(o.u_y))
+            .filter(|v| v.is_finite())
+            .fold(0.0f64, f64::max);
+        let per = |peak: f64, len: f64| if peak > 0.0 { len / peak } else { 0.0 };
+        (per(alpha / 2.0, TRACTION_LENGTH), per(sp, SPEED_LENGTH))
+    }
+
+    /// The arrows of `frame` at the figure's `scales`.
+    fn surface(&self, frame: &proto::Frame, scales: (f64, f64)) -> Option<Surface> {
+        Some(Surface {
+            alpha: self.physics.at(frame.t).alpha,
+            velocity: self.velocity(frame.t)?,
+            traction_scale: scales.0,
+            speed_scale: scales.1,
+        })
+    }
+}
+
+/// The frames kept for a range of times, ready to draw, with one arrow
+/// scale for all of them.
 fn panels<'a>(
     topology: &'a MeshTopology,
     slots: &'a [Option<(f64, usize, proto::Frame)>],
     marks: &Marks,
+    arrows: &Arrows,
 ) -> Vec<FieldSnapshot<'a>> {
+    let scales = arrows.scales(slots.iter().flatten().map(|(_, _, f)| f));
     slots
         .iter()
         .flatten()
@@ -253,6 +329,7 @@ fn panels<'a>(
                 frame,
                 defects,
                 title,
+                surface: arrows.surface(frame, scales),
             }
         })
         .collect()

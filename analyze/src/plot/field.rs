@@ -2,7 +2,11 @@
 //! nematic order S = lam2 - lam1 (1 aligned, 0 isotropic: a defect core is
 //! a dark spot), the director as short segments, streamlines as contours of
 //! the streamfunction, the +1/2 defects as red comets along their
-//! orientation and the -1/2 as blue triangles, the object and the wall.
+//! orientation and the -1/2 as blue triangles, the object and the wall,
+//! and on the object's surface the tractions as the paper draws them (its
+//! Figs. 4, 7 and 13): red the active deviatoric traction
+//! `alpha (D - I/2) . n`, green the hydrodynamic `(-p I + 2E) . n`, with a
+//! blue arrow from the centre along the object's velocity.
 //!
 //! The streamfunction is integrated along each ray of the O-grid from the
 //! wall, where psi = 0 (no flux through it): psi(P) = int (u_x dy - u_y dx)
@@ -32,6 +36,74 @@ pub struct FieldSnapshot<'a> {
     pub defects: Vec<DefectRow>,
     /// The title.
     pub title: String,
+    /// The surface tractions and the object's velocity, or None to leave
+    /// them out (also left out when the frame holds no tractions).
+    pub surface: Option<Surface>,
+}
+
+/// What the arrows on the object show, and their common scales (one per
+/// figure, so that the panels of a montage or a movie compare).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Surface {
+    /// The active stress coefficient alpha at the frame's time.
+    pub alpha: f64,
+    /// The object's velocity `(U_x, U_y)` at the frame's time.
+    pub velocity: (f64, f64),
+    /// Arrow length (model length units) per unit traction.
+    pub traction_scale: f64,
+    /// Arrow length (model length units) per unit speed.
+    pub speed_scale: f64,
+}
+
+/// The active deviatoric traction `alpha (D - I/2) . n` and the recorded
+/// hydrodynamic traction at each object-surface node of `f`, as
+/// `(position, active, hydrodynamic)`, or None if the frame holds no
+/// tractions on the mesh's surface nodes.
+pub fn surface_tractions(
+    t: &MeshTopology,
+    f: &proto::Frame,
+    alpha: f64,
+) -> Option<Vec<[(f64, f64); 3]>> {
+    let na = t.object_loop.len();
+    if f.traction_x.len() != na || f.traction_y.len() != na || f.x.len() != t.n_nodes() {
+        return None;
+    }
+    let mut out = Vec::with_capacity(na);
+    for (a, &g) in t.object_loop.iter().enumerate() {
+        let g = g as usize;
+        let (x, y) = (f.x[g], f.y[g]);
+        let (dx, dy) = (x - f.x_o, y - f.y_o);
+        let r = dx.hypot(dy);
+        let n = (dx / r, dy / r);
+        let (d11, d12) = (f.d11[g] - 0.5, f.d12[g]);
+        // D - I/2 = [[d11 - 1/2, d12], [d12, 1/2 - d11]]
+        let active = (
+            alpha * (d11 * n.0 + d12 * n.1),
+            alpha * (d12 * n.0 - d11 * n.1),
+        );
+        out.push([(x, y), active, (f.traction_x[a], f.traction_y[a])]);
+    }
+    Some(out)
+}
+
+/// The longest traction arrow drawn (model length units): longer ones are
+/// cut to it and barred across the tip.
+pub const ARROW_CAP: f64 = 0.5;
+
+/// An arrow from `from` by `(dx, dy)` with a head a quarter of its length.
+fn arrow(from: (f64, f64), d: (f64, f64), c: RGBColor, w: u32) -> Vec<PathElement<(f64, f64)>> {
+    let to = (from.0 + d.0, from.1 + d.1);
+    let (l, ang) = (d.0.hypot(d.1), d.1.atan2(d.0));
+    let h = 0.28 * l;
+    let mut v = vec![PathElement::new(vec![from, to], c.stroke_width(w))];
+    for s in [0.45f64, -0.45] {
+        let b = ang + std::f64::consts::PI + s;
+        v.push(PathElement::new(
+            vec![to, (to.0 + h * b.cos(), to.1 + h * b.sin())],
+            c.stroke_width(w),
+        ));
+    }
+    v
 }
 
 /// The streamfunction at every node (zero on the wall), or None without a
@@ -113,10 +185,36 @@ impl Figure for FieldSnapshot<'_> {
         let ext = f.x.iter().chain(&f.y).map(|v| v.abs()).fold(0.0, f64::max) * 1.03;
         // equal scales on both axes: the plotting area is the field area
         // less the caption (about 30 pixels) and the margins
+        // a line under the field says what the arrows on the object are
+        let legend = self.surface.as_ref().and_then(|sf| {
+            surface_tractions(t, f, sf.alpha).map(|_| {
+                // what an arrow of unit length stands for, to 3 figures
+                let unit = |scale: f64| {
+                    let v = if scale > 0.0 { 1.0 / scale } else { 0.0 };
+                    if v == 0.0 || v >= 0.01 {
+                        format!("{v:.3}")
+                    } else {
+                        format!("{v:.2e}")
+                    }
+                };
+                [
+                    format!(
+                        "arrows on the object: red alpha (D - I/2).n, green (-p I + 2E).n, \
+                         length 1 = {}, barred where cut at {ARROW_CAP};",
+                        unit(sf.traction_scale)
+                    ),
+                    format!(
+                        "blue the object's velocity, length 1 = {}",
+                        unit(sf.speed_scale)
+                    ),
+                ]
+            })
+        });
+        let below = if legend.is_some() { 34 } else { 0 };
         let (fw, fh) = field.dim_in_pixel();
         let (pw, ph) = (
             f64::from(fw.saturating_sub(20)).max(1.0),
-            f64::from(fh.saturating_sub(50)).max(1.0),
+            f64::from(fh.saturating_sub(50 + below)).max(1.0),
         );
         let (ex, ey) = if pw > ph {
             (ext * pw / ph, ext)
@@ -126,6 +224,7 @@ impl Figure for FieldSnapshot<'_> {
         let mut chart = ChartBuilder::on(&field)
             .caption(&self.title, ("sans-serif", 20))
             .margin(10)
+            .margin_bottom(10 + below)
             .build_cartesian_2d(-ex..ex, -ey..ey)
             .map_err(s)?;
         let (na, nr) = (t.n_ang(), t.n_rad());
@@ -210,6 +309,57 @@ impl Figure for FieldSnapshot<'_> {
                 )))
                 .map_err(s)?;
         }
+        // the tractions on the object, at the surface nodes nearest 36
+        // evenly spaced angles (the rays may cluster), and the object's
+        // velocity
+        if let Some(sf) = &self.surface
+            && let Some(tr) = surface_tractions(t, f, sf.alpha)
+        {
+            let angle = |p: &[(f64, f64); 3]| (p[0].1 - f.y_o).atan2(p[0].0 - f.x_o);
+            let mut picks: Vec<usize> = (0..36)
+                .filter_map(|k| {
+                    let target = std::f64::consts::TAU * k as f64 / 36.0;
+                    (0..tr.len()).min_by(|&a, &b| {
+                        let off = |i: usize| {
+                            let d = (angle(&tr[i]) - target).rem_euclid(std::f64::consts::TAU);
+                            d.min(std::f64::consts::TAU - d)
+                        };
+                        off(a).total_cmp(&off(b))
+                    })
+                })
+                .collect();
+            picks.dedup();
+            for p in picks.iter().map(|&i| &tr[i]) {
+                for (v, c) in [(p[1], RGBColor(214, 39, 40)), (p[2], RGBColor(44, 160, 44))] {
+                    let mut d = (v.0 * sf.traction_scale, v.1 * sf.traction_scale);
+                    let len = d.0.hypot(d.1);
+                    if len > ARROW_CAP {
+                        // cut to the cap, with a bar across its tip
+                        d = (d.0 * ARROW_CAP / len, d.1 * ARROW_CAP / len);
+                        let tip = (p[0].0 + d.0, p[0].1 + d.1);
+                        let b = (-d.1 * 0.25, d.0 * 0.25);
+                        chart
+                            .draw_series(std::iter::once(PathElement::new(
+                                vec![(tip.0 - b.0, tip.1 - b.1), (tip.0 + b.0, tip.1 + b.1)],
+                                c.stroke_width(2),
+                            )))
+                            .map_err(s)?;
+                    }
+                    if len > 1e-3 * ext {
+                        chart.draw_series(arrow(p[0], d, c, 2)).map_err(s)?;
+                    }
+                }
+            }
+            let d = (
+                sf.velocity.0 * sf.speed_scale,
+                sf.velocity.1 * sf.speed_scale,
+            );
+            if d.0.hypot(d.1) > 1e-3 * ext {
+                chart
+                    .draw_series(arrow((f.x_o, f.y_o), d, RGBColor(31, 119, 180), 3))
+                    .map_err(s)?;
+            }
+        }
         // the defects
         let comet = 0.08 * ext;
         for d in &self.defects {
@@ -234,6 +384,18 @@ impl Figure for FieldSnapshot<'_> {
                         TriangleMarker::new((d.x, d.y), 10, WHITE.filled()),
                         TriangleMarker::new((d.x, d.y), 7, RGBColor(31, 119, 180).filled()),
                     ])
+                    .map_err(s)?;
+            }
+        }
+        if let Some(lines) = &legend {
+            let size = if fw < 700 { 10 } else { 13 };
+            for (k, text) in lines.iter().enumerate() {
+                field
+                    .draw(&Text::new(
+                        text.clone(),
+                        (10, fh.saturating_sub(below + 2) as i32 + 15 * k as i32),
+                        ("sans-serif", size),
+                    ))
                     .map_err(s)?;
             }
         }
@@ -352,6 +514,57 @@ mod tests {
             // the midpoint rule along straight rays is exact for a linear
             // integrand: u_x dy - u_y dx = -omega r dr
             assert!((p - exact).abs() < 1e-12, "node {i}: {p} against {exact}");
+        }
+    }
+
+    /// A radial director on the object (`D = n n`) gives the active
+    /// deviatoric traction `alpha (n n - I/2) . n = alpha n / 2`, a
+    /// tangential one (`D = t t`) `-alpha n / 2`; the recorded hydrodynamic
+    /// traction is passed through; a frame without tractions gives none.
+    #[test]
+    fn active_traction_of_radial_and_tangential_directors() {
+        let t = MeshTopology::o_grid(2, 8, 1);
+        let (na, nr) = (t.n_ang(), t.n_rad());
+        let mut f = proto::Frame {
+            x_o: 0.2,
+            y_o: -0.1,
+            ..Default::default()
+        };
+        let n_of = |a: usize| {
+            let th = std::f64::consts::TAU * a as f64 / na as f64;
+            (th.cos(), th.sin())
+        };
+        for a in 0..na {
+            for r in 0..nr {
+                let n = n_of(a);
+                let rad = 1.0 + r as f64 / (nr - 1) as f64;
+                f.x.push(f.x_o + rad * n.0);
+                f.y.push(f.y_o + rad * n.1);
+            }
+        }
+        assert!(surface_tractions(&t, &f, 4.8).is_none());
+        f.traction_x = (0..na).map(|a| a as f64).collect();
+        f.traction_y = (0..na).map(|a| -(a as f64)).collect();
+        for (sign, alpha) in [(1.0, 4.8), (-1.0, 3.0)] {
+            f.d11.clear();
+            f.d12.clear();
+            for a in 0..na {
+                let n = n_of(a);
+                // D = n n (radial) or t t with t = (-n_y, n_x)
+                let v = if sign > 0.0 { n } else { (-n.1, n.0) };
+                for _ in 0..nr {
+                    f.d11.push(v.0 * v.0);
+                    f.d12.push(v.0 * v.1);
+                }
+            }
+            let tr = surface_tractions(&t, &f, alpha).unwrap();
+            assert_eq!(tr.len(), na);
+            for (a, p) in tr.iter().enumerate() {
+                let n = n_of(a);
+                let want = (sign * alpha * n.0 / 2.0, sign * alpha * n.1 / 2.0);
+                assert!((p[1].0 - want.0).abs() < 1e-12 && (p[1].1 - want.1).abs() < 1e-12);
+                assert_eq!(p[2], (a as f64, -(a as f64)));
+            }
         }
     }
 }

@@ -31,6 +31,8 @@ fn frame(i: u64, n: usize) -> proto::Frame {
         u_x: vec![1e-300, -0.0, f64::MIN_POSITIVE],
         u_y: vec![],
         p: vec![std::f64::consts::PI],
+        traction_x: vec![-1.5, f64::MAX],
+        traction_y: vec![0.25, -0.0],
     }
 }
 

@@ -246,6 +246,7 @@ impl Simulation {
         } else {
             (Vec::new(), Vec::new())
         };
+        let traction = self.stepper.stokes.surface_tractions();
         proto::Frame {
             t: st.t,
             step: st.step,
@@ -262,6 +263,8 @@ impl Simulation {
             } else {
                 Vec::new()
             },
+            traction_x: traction.iter().step_by(2).copied().collect(),
+            traction_y: traction.iter().skip(1).step_by(2).copied().collect(),
         }
     }
 

@@ -170,7 +170,14 @@ pub struct Forcing<'a> {
 }
 
 /// Force (x, y) and torque on the object split by origin; each entry is
-/// `[F_x, F_y, T]`, exerted by the fluid on the object.
+/// `[F_x, F_y, T]`, exerted by the fluid on the object. The total is the
+/// force on the object; the parts are the weak form's, tested with rigid
+/// modes that fall to zero across the ring of elements on the object, so
+/// each part also holds that ring's volume integral of its stress's
+/// divergence and differs from the surface integral of its traction by an
+/// amount that shrinks with the ring's thickness (the surface split is
+/// [`StokesSolver::surface_tractions`]; test
+/// `surface_tractions_add_up_to_the_loads`).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ObjectLoads {
     /// Pressure part, `int p div V` for the rigid-mode test function `V`

@@ -232,6 +232,93 @@ impl StokesSolver {
         p_at_v
     }
 
+    /// The hydrodynamic traction `(-p I + 2E) . n` the fluid exerts on the
+    /// object at its surface nodes (`Mesh::object_loop` order), `[t_x, t_y]`
+    /// per node, `n` the unit normal out of the object into the fluid: the
+    /// element polynomials of `u` and `p` and their gradient evaluated at
+    /// each node, averaged over the two elements that share an element
+    /// corner. With the active traction `sigma_a . n` it adds up to the
+    /// force on the object (test `surface_tractions_add_up_to_the_loads`);
+    /// the paper draws it against `alpha (D - I/2) . n` (its Fig. 4).
+    /// Computed on each call: only recorded frames need it.
+    pub fn surface_tractions(&self) -> Vec<f64> {
+        let k = self.k;
+        let k1 = k + 1;
+        let n_ang = self.mesh.n_ang();
+        let basis = Lagrange1d::gll(k);
+        // Derivatives of the radial basis at xi = -1 and of the angular
+        // basis at each GLL node, `[node * k1 + basis]`.
+        let mut val = vec![0.0; k1];
+        let mut der = vec![0.0; k1 * k1];
+        for (j, &x) in basis.nodes.iter().enumerate() {
+            basis.eval(x, &mut val, &mut der[j * k1..(j + 1) * k1]);
+        }
+        let mut out = vec![0.0; 2 * n_ang];
+        let mut count = vec![0u8; n_ang];
+        let mut ue = [0.0; 2 * MAX_NB];
+        let mut pe = [0.0; MAX_NB];
+        for et in 0..self.mesh.n_theta {
+            let e = et * self.mesh.n_r;
+            self.gather_element(e, &mut ue, &mut pe);
+            for j in 0..k1 {
+                let eta = basis.nodes[j];
+                let m = self.mesh.map(self.x_o, e, -1.0, eta);
+                // d u_c / d xi and d u_c / d eta at local node (0, j)
+                let (mut dxi, mut deta) = ([0.0; 2], [0.0; 2]);
+                for i in 0..k1 {
+                    let l = j * k1 + i;
+                    let w = der[i]; // radial basis i at xi = -1 (node 0)
+                    dxi[0] += w * ue[2 * l];
+                    dxi[1] += w * ue[2 * l + 1];
+                }
+                for jj in 0..k1 {
+                    let l = jj * k1;
+                    let w = der[j * k1 + jj];
+                    deta[0] += w * ue[2 * l];
+                    deta[1] += w * ue[2 * l + 1];
+                }
+                let [[a, b], [c, d]] = m.jac;
+                let det = a * d - b * c;
+                // inverse Jacobian: d(xi, eta)/d(x, y)
+                let (xi_x, xi_y, eta_x, eta_y) = (d / det, -b / det, -c / det, a / det);
+                let g = [
+                    [
+                        dxi[0] * xi_x + deta[0] * eta_x,
+                        dxi[0] * xi_y + deta[0] * eta_y,
+                    ],
+                    [
+                        dxi[1] * xi_x + deta[1] * eta_x,
+                        dxi[1] * xi_y + deta[1] * eta_y,
+                    ],
+                ];
+                // pressure at the node: the pressure basis along the
+                // surface edge, interpolated to velocity node j
+                let mut p = 0.0;
+                for jp in 0..k {
+                    p += self.p_to_v[j * k + jp] * pe[jp * k];
+                }
+                let dx = m.x[0] - self.x_o[0];
+                let dy = m.x[1] - self.x_o[1];
+                let r = dx.hypot(dy);
+                let n = [dx / r, dy / r];
+                let e12 = g[0][1] + g[1][0];
+                let t = [
+                    (-p + 2.0 * g[0][0]) * n[0] + e12 * n[1],
+                    e12 * n[0] + (-p + 2.0 * g[1][1]) * n[1],
+                ];
+                let node = (et * k + j) % n_ang;
+                out[2 * node] += t[0];
+                out[2 * node + 1] += t[1];
+                count[node] += 1;
+            }
+        }
+        for (t, &c) in out.chunks_exact_mut(2).zip(&count) {
+            t[0] /= c as f64;
+            t[1] /= c as f64;
+        }
+        out
+    }
+
     /// Rigid velocities `(U_x, U_y, Omega)` of the last solve.
     pub fn rigid_velocity(&self) -> [f64; 3] {
         self.rigid_vel

@@ -587,3 +587,116 @@ fn contact_clustering_resolves_the_lubrication_layer() {
     assert!(errors[0] < 0.05, "{errors:?}");
     assert!(errors.windows(2).all(|w| w[1] < w[0]), "{errors:?}");
 }
+
+/// Circular Couette flow: the object turns at `Omega` inside a fixed
+/// concentric wall, `u_theta = A r + B / r` with `B = 4 Omega / 3` for
+/// `a = 1`, `R = 2`, constant pressure. The traction on the object is
+/// `(-p I + 2E) . n = -2B / a^2 e_theta = -(8/3) Omega e_theta` at every
+/// surface node. The largest error falls from 1.0e-2 (k = 3, 12 x 2) to
+/// 4.1e-4 (k = 4, 16 x 3) and 7.8e-7 (k = 6, 16 x 4).
+#[test]
+fn surface_tractions_match_couette_flow() {
+    let omega = 0.7;
+    let exact = -8.0 / 3.0 * omega;
+    let mut errors = Vec::new();
+    for &(k, nt, nr) in &[(3, 12, 2), (4, 16, 3), (6, 16, 4)] {
+        let mesh = Mesh::new(Container::PAPER_CIRCLE, 1.0, k, nt, nr, 1.0).unwrap();
+        let mut s = StokesSolver::new(mesh, None, [0.0, 0.0]).unwrap();
+        s.set_rigid([
+            RigidDof::Prescribed(0.0),
+            RigidDof::Prescribed(0.0),
+            RigidDof::Prescribed(omega),
+        ]);
+        s.assemble_and_solve(&Forcing::default()).unwrap();
+        let t = s.surface_tractions();
+        let (x, y) = s.node_positions();
+        let lp = s.mesh().object_loop();
+        assert_eq!(t.len(), 2 * lp.len());
+        let mut err = 0.0f64;
+        for (a, &g) in lp.iter().enumerate() {
+            let (px, py) = (x[g as usize], y[g as usize]);
+            let r = px.hypot(py);
+            let (er, eth) = ([px / r, py / r], [-py / r, px / r]);
+            let tn = t[2 * a] * er[0] + t[2 * a + 1] * er[1];
+            let tt = t[2 * a] * eth[0] + t[2 * a + 1] * eth[1];
+            err = err.max(tn.abs()).max((tt - exact).abs());
+        }
+        println!("k={k} {nt}x{nr}: max traction error {err:.3e} (exact t_theta {exact:.6})");
+        errors.push(err);
+    }
+    assert!(errors.windows(2).all(|w| w[1] < w[0]), "{errors:?}");
+    assert!(errors[2] < 2e-6, "{errors:?}");
+}
+
+/// With an active forcing (`beta = 0`, `sigma_f = alpha n n` of a smooth
+/// angle field) and the free object off centre, the hydrodynamic and active
+/// tractions integrated over the surface (Gauss-Lobatto along each element
+/// edge) add up to no force and no torque: 4.8e-4, 5.0e-5 and 2.2e-6 of the
+/// active traction's scale at the three levels. The weak-form split of
+/// `ObjectLoads` is not this surface split: its pressure and viscous
+/// parts also hold the ring elements' volume integral of `div sigma_f`,
+/// so they differ from the surface integral by an amount that shrinks with
+/// the ring's thickness (9.5e-3, 5.6e-3, 3.7e-3 of the scale here), while
+/// the surface integral itself settles (F_x 0.79463, 0.79279, 0.79273).
+#[test]
+fn surface_tractions_add_up_to_the_loads() {
+    let mut diffs = Vec::new();
+    for &(k, nt, nr) in &[(3, 24, 4), (4, 32, 5), (5, 48, 6)] {
+        let mesh = Mesh::new(Container::PAPER_CIRCLE, 1.0, k, nt, nr, 2.0).unwrap();
+        let x_o = [0.5, -0.2];
+        let mut s = StokesSolver::new(mesh, None, x_o).unwrap();
+        s.set_rigid([RigidDof::Free; 3]);
+        let (_, sf) = active_forcing(&s.quadrature_points(), false);
+        s.assemble_and_solve(&Forcing {
+            beta: 0.0,
+            s: None,
+            sigma_f: Some(&sf),
+            body: None,
+        })
+        .unwrap();
+        let t = s.surface_tractions();
+        let (x, y) = s.node_positions();
+        let lp = s.mesh().object_loop();
+        let pts: Vec<f64> = lp
+            .iter()
+            .flat_map(|&g| [x[g as usize], y[g as usize]])
+            .collect();
+        let (_, sa) = active_forcing(&pts, false);
+        let (_, w) = activenem_ground::element::gauss_lobatto(k);
+        let n_ang = lp.len();
+        // [hydrodynamic F_x, F_y, T; total F_x, F_y, T; |active| scale]
+        let mut hyd = [0.0f64; 3];
+        let mut tot = [0.0f64; 3];
+        let mut scale = 0.0f64;
+        for et in 0..nt {
+            for (j, &wj) in w.iter().enumerate() {
+                let a = (et * k + j) % n_ang;
+                let eta = activenem_ground::element::gauss_lobatto(k).0[j];
+                let m = s.mesh().map(x_o, et * nr, -1.0, eta);
+                let ds = wj * m.jac[0][1].hypot(m.jac[1][1]);
+                let (dx, dy) = (m.x[0] - x_o[0], m.x[1] - x_o[1]);
+                let r = dx.hypot(dy);
+                let n = [dx / r, dy / r];
+                let sg = &sa[3 * a..3 * a + 3];
+                let ta = [sg[0] * n[0] + sg[1] * n[1], sg[1] * n[0] + sg[2] * n[1]];
+                let th = [t[2 * a], t[2 * a + 1]];
+                for (acc, tr) in [(&mut hyd, th), (&mut tot, [th[0] + ta[0], th[1] + ta[1]])] {
+                    acc[0] += ds * tr[0];
+                    acc[1] += ds * tr[1];
+                    acc[2] += ds * (dx * tr[1] - dy * tr[0]);
+                }
+                scale = scale.max(ds * ta[0].hypot(ta[1]) * nt as f64);
+            }
+        }
+        let l = s.loads();
+        let weak: [f64; 3] = std::array::from_fn(|i| l.pressure[i] + l.viscous[i]);
+        let d = tot.iter().fold(0.0f64, |m, v| m.max(v.abs())) / scale;
+        let split = (0..3).fold(0.0f64, |m, i| m.max((hyd[i] - weak[i]).abs())) / scale;
+        println!(
+            "k={k} {nt}x{nr}: surface {hyd:?} vs weak form {weak:?}; free-body total {tot:?}; scale {scale:.3}; free-body {d:.2e}, split {split:.2e}"
+        );
+        diffs.push(d);
+    }
+    assert!(diffs.windows(2).all(|w| w[1] < w[0]), "{diffs:?}");
+    assert!(diffs[2] < 5e-6, "{diffs:?}");
+}
