@@ -317,6 +317,10 @@ table!(
     lam1: f64,
     /// Orientation of a +1/2 defect's comet head (radians), null for -1/2.
     orientation: Option<f64>,
+    /// Whether the core is a zero of the element polynomial's D - I/2
+    /// found by Newton inside its sub-cell; false: Newton did not converge
+    /// there and the core is placed at the sub-cell's centre.
+    core_converged: bool,
 });
 
 table!(

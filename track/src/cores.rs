@@ -6,7 +6,9 @@
 //! `f(xi, eta) = sum_ij f_ij l_i(xi) l_j(eta)` (i radial, j angular). A core is
 //! a zero of `Q = D - I/2`, i.e. of `(D11 - 1/2, D12)`: Newton's method in
 //! reference coordinates from the centre of the sub-cell whose winding is
-//! nonzero. The root is accepted if Newton converges to a point within half a
+//! nonzero (the polynomial's winding, so a zero is inside: [`crate::edges`]),
+//! and failing that from the centres of its four quarters. The root is
+//! accepted if Newton converges to a point within half a
 //! sub-cell width of the start cell (a point slightly past the element's
 //! edge is an extrapolation of its polynomial, and is kept); otherwise the core is
 //! placed at the sub-cell centre ([`Core::refined`] tells which). The
@@ -119,27 +121,19 @@ impl CoreFinder {
         p
     }
 
-    /// Physical position of the reference point `(xi, eta)` of the loaded element.
-    pub fn position(&mut self, xi: f64, eta: f64) -> (f64, f64) {
-        let p = self.eval(xi, eta);
-        (p.f[0], p.f[1])
-    }
-
-    /// The core in sub-cell `(i, j)` of the loaded element.
-    pub fn find(&mut self, i: usize, j: usize) -> Core {
-        let pts = &self.basis.nodes;
-        let (a0, a1, b0, b1) = (pts[i], pts[i + 1], pts[j], pts[j + 1]);
+    /// Newton's method on `Q = 0` from `(xi, eta)`; the root if it
+    /// converges inside the sub-cell `(a0, a1, b0, b1)` grown by half its
+    /// width on each side (a little extrapolation past the element edge is
+    /// allowed, and a start in one sub-cell cannot land on the core of a
+    /// defect two sub-cells away), and the iterations used.
+    fn newton(
+        &mut self,
+        mut xi: f64,
+        mut eta: f64,
+        (a0, a1, b0, b1): (f64, f64, f64, f64),
+    ) -> (Option<(f64, f64)>, u32) {
         let (wa, wb) = (a1 - a0, b1 - b0);
-        let (cx, ce) = (0.5 * (a0 + a1), 0.5 * (b0 + b1));
-        // accepted box: the sub-cell grown by half its width on each side (a
-        // little extrapolation past the element edge is allowed), so a start in
-        // one sub-cell cannot land on the core of a defect two sub-cells away
-        let lo_a = a0 - 0.5 * wa;
-        let hi_a = a1 + 0.5 * wa;
-        let lo_b = b0 - 0.5 * wb;
-        let hi_b = b1 + 0.5 * wb;
         let limit = 2.0 * wa.max(wb);
-        let (mut xi, mut eta) = (cx, ce);
         let mut converged = false;
         let mut iterations = 0;
         for it in 0..self.max_iterations {
@@ -173,12 +167,43 @@ impl CoreFinder {
                 break;
             }
         }
-        let inside = (lo_a..=hi_a).contains(&xi) && (lo_b..=hi_b).contains(&eta);
-        let refined = converged && inside;
-        if !refined {
-            xi = cx;
-            eta = ce;
+        let inside = (a0 - 0.5 * wa..=a1 + 0.5 * wa).contains(&xi)
+            && (b0 - 0.5 * wb..=b1 + 0.5 * wb).contains(&eta);
+        ((converged && inside).then_some((xi, eta)), iterations)
+    }
+
+    /// Physical position of the reference point `(xi, eta)` of the loaded element.
+    pub fn position(&mut self, xi: f64, eta: f64) -> (f64, f64) {
+        let p = self.eval(xi, eta);
+        (p.f[0], p.f[1])
+    }
+
+    /// The core in sub-cell `(i, j)` of the loaded element: Newton from the
+    /// sub-cell's centre, then from the centres of its four quarters, the
+    /// first root inside the accepted box.
+    pub fn find(&mut self, i: usize, j: usize) -> Core {
+        let pts = &self.basis.nodes;
+        let (a0, a1, b0, b1) = (pts[i], pts[i + 1], pts[j], pts[j + 1]);
+        let (wa, wb) = (a1 - a0, b1 - b0);
+        let (cx, ce) = (0.5 * (a0 + a1), 0.5 * (b0 + b1));
+        let mut iterations = 0;
+        let mut found = None;
+        for (fa, fb) in [
+            (0.5, 0.5),
+            (0.25, 0.25),
+            (0.75, 0.25),
+            (0.75, 0.75),
+            (0.25, 0.75),
+        ] {
+            let (root, its) = self.newton(a0 + fa * wa, b0 + fb * wb, (a0, a1, b0, b1));
+            iterations += its;
+            if root.is_some() {
+                found = root;
+                break;
+            }
         }
+        let refined = found.is_some();
+        let (xi, eta) = found.unwrap_or((cx, ce));
         let p = self.eval(xi, eta);
         // physical gradients: grad_x f = J^{-T} grad_ref f, J = [[x_xi, x_eta], [y_xi, y_eta]]
         let (x_xi, x_eta, y_xi, y_eta) = (p.d_xi[0], p.d_eta[0], p.d_xi[1], p.d_eta[1]);

@@ -3,7 +3,9 @@
 //!
 //! Each element of order `k` is cut into its `k x k` sub-cells, the
 //! quadrilaterals between neighbouring GLL nodes, so that two defects in one
-//! element are seen separately. A sub-cell's loop is
+//! element are seen separately. Windings are those of the element polynomial
+//! along each edge ([`crate::edges`]), not of the nodal angles alone. A
+//! sub-cell's loop is
 //! `(i, j) -> (i+1, j) -> (i+1, j+1) -> (i, j+1)` in local node indices, which
 //! is counterclockwise because the element map is positively oriented (i
 //! radial outward, j angular counterclockwise). Interior edges then cancel,
@@ -21,6 +23,7 @@
 
 use crate::cores::{Core, CoreFinder};
 use crate::director::{director_angle, edge_count, lam1, loop_half_charge};
+use crate::edges::EdgeWindings;
 use activenem_schemas::mesh::MeshTopology;
 
 /// A defect found in one frame.
@@ -144,6 +147,9 @@ pub struct FrameDefects {
     pub lam1_max: f64,
     /// Smallest lam1 over the nodes.
     pub lam1_min: f64,
+    /// Sub-cells whose winding through the nodal angles alone differs from
+    /// the polynomial's (the nodal count would report these).
+    pub nodal_disagreements: u32,
 }
 
 /// Analyses frames on one mesh, reusing its buffers from frame to frame.
@@ -152,6 +158,7 @@ pub struct FrameAnalyzer {
     topology: MeshTopology,
     theta: Vec<f64>,
     finder: CoreFinder,
+    edges: EdgeWindings,
     result: FrameDefects,
 }
 
@@ -164,6 +171,7 @@ impl FrameAnalyzer {
         Self {
             theta: vec![0.0; n],
             finder: CoreFinder::new(k),
+            edges: EdgeWindings::new(&topology),
             topology,
             result: FrameDefects::default(),
         }
@@ -232,11 +240,20 @@ impl FrameAnalyzer {
         r.lam1_max = lam1_max;
         r.lam1_min = lam1_min;
         let theta = &self.theta;
+        self.edges.update(theta, d11, d12);
+        // a checked topology's loops are chains of mesh edges; the nodal
+        // count stands in for one that is not
+        let along = |lp: &[u32]| {
+            self.edges
+                .loop_half_charge(lp)
+                .unwrap_or_else(|| loop_half_charge(theta, lp))
+        };
         let mut ch = Charges {
-            half_o: loop_half_charge(theta, &self.topology.object_loop),
-            half_wall: loop_half_charge(theta, &self.topology.wall_loop),
+            half_o: along(&self.topology.object_loop),
+            half_wall: along(&self.topology.wall_loop),
             ..Charges::default()
         };
+        let mut disagreements = 0;
         let k = self.topology.order as usize;
         let np = k + 1;
         let per = self.topology.nodes_per_element();
@@ -248,10 +265,12 @@ impl FrameAnalyzer {
                     let n10 = nodes[j * np + i + 1];
                     let n11 = nodes[(j + 1) * np + i + 1];
                     let n01 = nodes[(j + 1) * np + i];
-                    let h = -(edge_count(theta, n00, n10)
+                    let nodal = -(edge_count(theta, n00, n10)
                         + edge_count(theta, n10, n11)
                         + edge_count(theta, n11, n01)
                         + edge_count(theta, n01, n00));
+                    let h = self.edges.cell_half_charge(e, i, j);
+                    disagreements += u32::from(nodal != h);
                     if h == 0 {
                         continue;
                     }
@@ -282,6 +301,7 @@ impl FrameAnalyzer {
             }
         }
         r.charges = ch;
+        r.nodal_disagreements = disagreements;
         Ok(&self.result)
     }
 }

@@ -5,6 +5,7 @@
 //! the `object`, `defects`, `tracks` and `events` tables. The pieces:
 //!
 //! * [`director`]: director angle, lam1, wrapped increments in half-units;
+//! * [`edges`]: the windings of the element polynomial along every edge;
 //! * [`detect`]: charges of every sub-cell, of the object and of the wall,
 //!   and the charge identity `sum of cells = m_wall - m_o`;
 //! * [`cores`]: defect cores by Newton's method in the element interpolant,
@@ -19,6 +20,7 @@ pub mod bench;
 pub mod cores;
 pub mod detect;
 pub mod director;
+pub mod edges;
 pub mod error;
 pub mod events;
 pub mod geometry;

@@ -141,6 +141,7 @@ impl FrameTracker {
                 y: d.core.y,
                 lam1: d.core.lam1,
                 orientation: d.orientation(),
+                core_converged: d.core.refined,
             });
         }
         self.out.objects.push(ObjectRow {

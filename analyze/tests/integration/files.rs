@@ -95,6 +95,7 @@ fn write_run(dir: &Path, s: &RunSeries, event_times: &[f64], config: &str, hash:
             y: 0.2,
             lam1: 0.5,
             orientation: None,
+            core_converged: true,
         })
         .collect();
     write_table(&dir.join("defects.parquet"), &defects, &meta).unwrap();

@@ -103,6 +103,7 @@ fn python_mcap_and_pyarrow_read_what_we_write() {
                 y: 0.2,
                 lam1: 0.45,
                 orientation: Some(0.7),
+                core_converged: true,
             },
             DefectRow {
                 frame: 0,
@@ -113,6 +114,7 @@ fn python_mcap_and_pyarrow_read_what_we_write() {
                 y: 0.4,
                 lam1: 0.46,
                 orientation: None,
+                core_converged: false,
             },
         ],
         &meta,

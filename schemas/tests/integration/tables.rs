@@ -64,6 +64,7 @@ fn defect_track_event_and_summary_rows_round_trip() {
             y: -1.2,
             lam1: 0.49,
             orientation: Some(1.25),
+            core_converged: true,
         },
         DefectRow {
             frame: 3,
@@ -74,6 +75,7 @@ fn defect_track_event_and_summary_rows_round_trip() {
             y: -1.3,
             lam1: 0.48,
             orientation: None,
+            core_converged: false,
         },
     ]);
     round_trip(vec![
@@ -168,6 +170,7 @@ fn wrong_corrupt_and_missing_tables_give_clear_errors() {
             y: 0.0,
             lam1: 0.4,
             orientation: None,
+            core_converged: true,
         }],
         &meta(),
     )

@@ -253,3 +253,143 @@ fn bad_frames_are_errors() {
         );
     }
 }
+
+/// The winding of `Q = D - I/2` of the element polynomial around sub-cell
+/// `(i, j)` of element `e`, counted independently of the detector: 400
+/// samples of the full tensor-product interpolant per side, the Q angle
+/// unwrapped in (-pi, pi], half-units.
+fn dense_cell_winding(
+    topo: &MeshTopology,
+    e: usize,
+    i: usize,
+    j: usize,
+    d11: &[f64],
+    d12: &[f64],
+) -> i32 {
+    use activenem_ground::element::Lagrange1d;
+    let k = topo.order as usize;
+    let np = k + 1;
+    let basis = Lagrange1d::gll(k);
+    let nodes = topo.element(e);
+    let g = &basis.nodes;
+    let corners = [
+        (g[i], g[j]),
+        (g[i + 1], g[j]),
+        (g[i + 1], g[j + 1]),
+        (g[i], g[j + 1]),
+    ];
+    let (mut va, mut vb, mut da, mut db) =
+        (vec![0.0; np], vec![0.0; np], vec![0.0; np], vec![0.0; np]);
+    let mut q_angle = |xi: f64, eta: f64| {
+        basis.eval(xi, &mut va, &mut da);
+        basis.eval(eta, &mut vb, &mut db);
+        let (mut a, mut b) = (0.0, 0.0);
+        for jj in 0..np {
+            for ii in 0..np {
+                let n = nodes[jj * np + ii] as usize;
+                let w = va[ii] * vb[jj];
+                a += w * (d11[n] - 0.5);
+                b += w * d12[n];
+            }
+        }
+        b.atan2(a)
+    };
+    let m = 400;
+    let mut total = 0.0;
+    let mut prev = q_angle(corners[0].0, corners[0].1);
+    for s in 0..4 {
+        let (p, q) = (corners[s], corners[(s + 1) % 4]);
+        for t in 1..=m {
+            let f = t as f64 / m as f64;
+            let a = q_angle(p.0 + f * (q.0 - p.0), p.1 + f * (q.1 - p.1));
+            let mut d = a - prev;
+            while d > PI {
+                d -= 2.0 * PI;
+            }
+            while d <= -PI {
+                d += 2.0 * PI;
+            }
+            total += d;
+            prev = a;
+        }
+    }
+    // the Q angle turns twice as fast as the director: 2 pi of Q is a
+    // director charge of +1/2, one half-unit
+    (total / (2.0 * PI)).round() as i32
+}
+
+/// A wiggly field, under-resolved by the nodes: the detector's sub-cell
+/// charges are those of the element polynomial (every cell's charge equals
+/// an independent dense winding of Q along its sides), the charge identity
+/// holds, and the nodal angles alone would have counted some cells wrongly
+/// (those are the spurious pairs and triples of node-only windings).
+#[test]
+fn a_nodal_winding_without_a_zero_is_not_a_defect() {
+    let mut disagreements = 0;
+    let mut defects = 0;
+    for (k, nt, nr, wave) in [
+        (3, 12, 2, 3.0),
+        (3, 16, 3, 4.0),
+        (4, 12, 2, 5.0),
+        (3, 24, 4, 8.0),
+        (5, 12, 2, 7.0),
+        (2, 16, 3, 6.0),
+    ] {
+        let topo = MeshTopology::o_grid(k, nt, nr);
+        let (x, y) = circle_nodes(&topo, (0.3, -0.2), 1.0, 2.0);
+        // Q = 0.45 (f, g) / max |(f, g)|: lam1 = 1/2 - |Q| >= 0.05
+        let f = |x: f64, y: f64| (wave * x + 1.3 * y).sin() - 0.2;
+        let g = |x: f64, y: f64| (wave * 0.8 * y - 0.7 * x).cos() + 0.1 * x;
+        let peak = x
+            .iter()
+            .zip(&y)
+            .map(|(&a, &b)| f(a, b).hypot(g(a, b)))
+            .fold(0.0f64, f64::max);
+        let d11: Vec<f64> = x
+            .iter()
+            .zip(&y)
+            .map(|(&a, &b)| 0.5 + 0.45 * f(a, b) / peak)
+            .collect();
+        let d12: Vec<f64> = x
+            .iter()
+            .zip(&y)
+            .map(|(&a, &b)| 0.45 * g(a, b) / peak)
+            .collect();
+        let mut an = FrameAnalyzer::new(topo.clone());
+        let r = an.analyze(&x, &y, &d11, &d12).unwrap().clone();
+        assert!(r.charges.identity_holds(), "{:?}", r.charges);
+        let mut found = std::collections::HashMap::new();
+        for d in &r.defects {
+            found.insert((d.element, d.cell_i, d.cell_j), d.half_charge);
+        }
+        for &(e, i, j, h) in &r.other {
+            found.insert((e, i, j), h);
+        }
+        let n_el = topo.elements.len() / topo.nodes_per_element();
+        for e in 0..n_el {
+            for j in 0..k as usize {
+                for i in 0..k as usize {
+                    let want = dense_cell_winding(&topo, e, i, j, &d11, &d12);
+                    let got = found
+                        .get(&(e as u32, i as u32, j as u32))
+                        .copied()
+                        .unwrap_or(0);
+                    assert_eq!(got, want, "k={k} {nt}x{nr}: element {e} cell ({i}, {j})");
+                }
+            }
+        }
+        println!(
+            "k={k} {nt}x{nr}: {} defects, {} cells where the nodal winding differs, m_o {}, m_wall {}",
+            r.defects.len(),
+            r.nodal_disagreements,
+            r.charges.m_o(),
+            r.charges.m_wall()
+        );
+        disagreements += r.nodal_disagreements;
+        defects += r.defects.len();
+    }
+    assert!(
+        defects > 0 && disagreements > 0,
+        "{defects} defects, {disagreements} disagreements"
+    );
+}
