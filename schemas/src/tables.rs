@@ -130,6 +130,12 @@ pub trait ColumnType: Sized {
     /// Reads the column back; `None` if the array has another type or
     /// nulls where none are allowed.
     fn from_array(array: &dyn Array) -> Option<Vec<Self>>;
+    /// The column of `n` rows a table without it reads as: all null for a
+    /// nullable column (a column added to the schema since the table was
+    /// written), None (an error) otherwise.
+    fn missing(_n: usize) -> Option<Vec<Self>> {
+        None
+    }
 }
 
 macro_rules! column_type {
@@ -159,6 +165,9 @@ macro_rules! column_type {
             fn from_array(array: &dyn Array) -> Option<Vec<Self>> {
                 let a = array.as_any().downcast_ref::<$arrow>()?;
                 Some(a.iter().map(|v| v.map(Into::into)).collect())
+            }
+            fn missing(n: usize) -> Option<Vec<Self>> {
+                Some(vec![None; n])
             }
         }
     };
@@ -196,6 +205,9 @@ impl ColumnType for Option<String> {
     fn from_array(array: &dyn Array) -> Option<Vec<Self>> {
         let a = array.as_any().downcast_ref::<StringArray>()?;
         Some(a.iter().map(|v| v.map(str::to_string)).collect())
+    }
+    fn missing(n: usize) -> Option<Vec<Self>> {
+        Some(vec![None; n])
     }
 }
 
@@ -236,11 +248,16 @@ macro_rules! table {
             }
             fn from_batch(batch: &RecordBatch) -> Result<Vec<Self>, String> {
                 $(
-                    let $field: Vec<$ty> = {
-                        let col = batch
-                            .column_by_name(stringify!($field))
-                            .ok_or_else(|| format!("column `{}` is missing", stringify!($field)))?;
-                        <$ty as ColumnType>::from_array(col.as_ref()).ok_or_else(|| {
+                    let $field: Vec<$ty> = match batch.column_by_name(stringify!($field)) {
+                        // a nullable column added since the table was written
+                        None => <$ty as ColumnType>::missing(batch.num_rows()).ok_or_else(|| {
+                            format!(
+                                "column `{}` is missing (a table written by an older activenem: \
+                                 run `activenem track` or `activenem analyze` again)",
+                                stringify!($field)
+                            )
+                        })?,
+                        Some(col) => <$ty as ColumnType>::from_array(col.as_ref()).ok_or_else(|| {
                             format!(
                                 "column `{}` has type {}{}, expected {}",
                                 stringify!($field),
@@ -370,6 +387,12 @@ table!(
     dm_wall: f64,
     /// Whether charge is conserved in the event.
     balanced: bool,
+    /// The motion the explanation needs within the interval: the defect's
+    /// distance from the boundary it left or reached, or the distance
+    /// between a pair's two; null for a gap transfer and an unbalanced row.
+    travel: Option<f64>,
+    /// Why an unbalanced row is not explained; null when balanced.
+    why: Option<String>,
 });
 
 table!(

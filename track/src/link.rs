@@ -210,6 +210,7 @@ impl Tracker {
                 &self.deaths,
                 half_o - h_o,
                 half_wall - h_w,
+                t - t_prev,
                 &self.params,
                 &mut self.frame_events,
             );

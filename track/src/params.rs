@@ -10,8 +10,9 @@ pub struct TrackParams {
     /// Births (deaths) of opposite charge closer than this in one frame form a
     /// pair formation (annihilation).
     pub pair_distance: f64,
-    /// A lone birth or death this close to the object surface or the wall is
-    /// an emission or absorption there; further away it is `unbalanced`.
+    /// A boundary role is open to a lone birth or death at least this close
+    /// to the object surface or the wall (farther, up to `max_speed` times
+    /// the interval); also the cost of a half-defect across the gap.
     pub boundary_distance: f64,
     /// Newton's tolerance on `|D - I/2|` at a core.
     pub core_tolerance: f64,

@@ -210,6 +210,8 @@ impl FrameTracker {
                     dm_o: 0.5 * e.dh_o as f64,
                     dm_wall: 0.5 * e.dh_wall as f64,
                     balanced: e.balanced,
+                    travel: Some(e.travel).filter(|v| v.is_finite()),
+                    why: e.why.map(|w| w.describe()),
                 }
             })
             .collect();

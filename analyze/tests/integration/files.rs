@@ -68,6 +68,8 @@ fn write_run(dir: &Path, s: &RunSeries, event_times: &[f64], config: &str, hash:
             dm_o: 0.0,
             dm_wall: 0.0,
             balanced: true,
+            travel: Some(0.1),
+            why: None,
         })
         .collect();
     write_table(&dir.join("events.parquet"), &events, &meta).unwrap();

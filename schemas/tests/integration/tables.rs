@@ -113,6 +113,8 @@ fn defect_track_event_and_summary_rows_round_trip() {
             dm_o: 0.0,
             dm_wall: 0.0,
             balanced: true,
+            travel: Some(0.31),
+            why: None,
         },
         EventRow {
             t: 9.0,
@@ -125,7 +127,9 @@ fn defect_track_event_and_summary_rows_round_trip() {
             y: 0.3,
             dm_o: 0.0,
             dm_wall: -0.5,
-            balanced: true,
+            balanced: false,
+            travel: None,
+            why: Some("m_wall changed by -0.5 more than its events explain".into()),
         },
     ]);
     round_trip(vec![SummaryRow {
@@ -230,4 +234,26 @@ fn wrong_corrupt_and_missing_tables_give_clear_errors() {
     }
     let e = read_table::<ObjectRow>(&dir.path().join("missing.parquet")).unwrap_err();
     assert!(matches!(e, TableError::Io { .. }), "{e}");
+}
+
+/// A table written before a nullable column was added reads with that
+/// column null: `tests/fuzz/corpus/events.parquet` was written by a build
+/// whose events had no `travel` and `why` (785 events of a
+/// `circle_chaotic_x05` run). A missing column that cannot be null is an
+/// error that says to write the table again.
+#[test]
+fn an_older_table_reads_with_the_columns_added_since_null() {
+    let old = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../tests/fuzz/corpus/events.parquet");
+    let (rows, _) = read_table::<EventRow>(&old).unwrap();
+    assert_eq!(rows.len(), 785);
+    assert!(rows.iter().all(|r| r.travel.is_none() && r.why.is_none()));
+    assert_eq!(rows.iter().filter(|r| r.kind == "unbalanced").count(), 142);
+    assert_eq!(rows.iter().filter(|r| !r.balanced).count(), 146);
+    // the same file read as defects: columns that cannot be null are missing
+    let err = read_table::<DefectRow>(&old).unwrap_err().to_string();
+    assert!(
+        err.contains("is missing") && err.contains("run `activenem track`"),
+        "{err}"
+    );
 }
