@@ -31,11 +31,18 @@ def main(src: str, dst: str) -> None:
         metadata = list(reader.iter_metadata())
     if "/checkpoint" not in last:
         sys.exit(f"{src}: no checkpoint")
+    messages = [(s, c, m, m.data) for s, c, m in first + [last["/frame"], last["/checkpoint"]]]
+    write(dst, header, messages, metadata)
+
+
+def write(dst: str, header, messages, metadata) -> None:
+    """Writes `messages` ((schema, channel, message, data) in order) and
+    `metadata` to a zstd MCAP file at `dst` with `header`'s profile."""
     with open(dst, "wb") as out:
         w = Writer(out, compression=CompressionType.ZSTD)
         w.start(profile=header.profile, library=header.library)
         schema_ids, channel_ids = {}, {}
-        for schema, channel, message in first + [last["/frame"], last["/checkpoint"]]:
+        for schema, channel, message, data in messages:
             if schema.id not in schema_ids:
                 schema_ids[schema.id] = w.register_schema(schema.name, schema.encoding, schema.data)
             if channel.id not in channel_ids:
@@ -45,14 +52,13 @@ def main(src: str, dst: str) -> None:
             w.add_message(
                 channel_ids[channel.id],
                 log_time=message.log_time,
-                data=message.data,
+                data=data,
                 publish_time=message.publish_time,
                 sequence=message.sequence,
             )
         for m in metadata:
             w.add_metadata(m.name, m.metadata)
         w.finish()
-
 
 if __name__ == "__main__":
     if len(sys.argv) != 3:

@@ -255,14 +255,13 @@ fn bad_frames_are_errors() {
 }
 
 /// The winding of `Q = D - I/2` of the element polynomial around sub-cell
-/// `(i, j)` of element `e`, counted independently of the detector: 400
+/// `(i, j)` of element `e`, counted independently of the detector: `m`
 /// samples of the full tensor-product interpolant per side, the Q angle
 /// unwrapped in (-pi, pi], half-units.
-fn dense_cell_winding(
+pub(crate) fn dense_cell_winding(
     topo: &MeshTopology,
-    e: usize,
-    i: usize,
-    j: usize,
+    (e, i, j): (usize, usize, usize),
+    m: usize,
     d11: &[f64],
     d12: &[f64],
 ) -> i32 {
@@ -294,7 +293,6 @@ fn dense_cell_winding(
         }
         b.atan2(a)
     };
-    let m = 400;
     let mut total = 0.0;
     let mut prev = q_angle(corners[0].0, corners[0].1);
     for s in 0..4 {
@@ -369,7 +367,7 @@ fn a_nodal_winding_without_a_zero_is_not_a_defect() {
         for e in 0..n_el {
             for j in 0..k as usize {
                 for i in 0..k as usize {
-                    let want = dense_cell_winding(&topo, e, i, j, &d11, &d12);
+                    let want = dense_cell_winding(&topo, (e, i, j), 400, &d11, &d12);
                     let got = found
                         .get(&(e as u32, i as u32, j as u32))
                         .copied()

@@ -4,4 +4,5 @@
 mod detection;
 mod inputs;
 mod rate_and_determinism;
+mod regression;
 mod sequences;

@@ -19,11 +19,16 @@ struct Tables {
 }
 
 fn run(fields: &[SyntheticField], objects: &[proto::ObjectState]) -> Tables {
+    run_every(fields, objects, DT)
+}
+
+/// [`run`] with frames `dt` apart.
+fn run_every(fields: &[SyntheticField], objects: &[proto::ObjectState], dt: f64) -> Tables {
     let topo = MeshTopology::o_grid(3, 24, 4);
     let frames: Vec<proto::Frame> = fields
         .iter()
         .enumerate()
-        .map(|(i, f)| circle_frame(&topo, f, i as f64 * DT, 10 * i as u64))
+        .map(|(i, f)| circle_frame(&topo, f, i as f64 * dt, 10 * i as u64))
         .collect();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("run.mcap");
@@ -94,6 +99,26 @@ fn run(fields: &[SyntheticField], objects: &[proto::ObjectState]) -> Tables {
 }
 
 /// A pair forms in the bulk, drifts apart, comes back and annihilates.
+/// An event as (kind, place, frame, dm_o, dm_wall, balanced).
+type EventKey<'a> = (&'a str, &'a str, u64, f64, f64, bool);
+
+/// The one event of `t` and its travel; fails if there is not exactly one.
+fn only_event(t: &Tables) -> (EventKey<'_>, Option<f64>) {
+    assert_eq!(t.events.len(), 1, "{:?}", t.events);
+    let e = &t.events[0];
+    (
+        (
+            e.kind.as_str(),
+            e.place.as_str(),
+            e.frame,
+            e.dm_o,
+            e.dm_wall,
+            e.balanced,
+        ),
+        e.travel,
+    )
+}
+
 #[test]
 fn pair_forms_and_annihilates() {
     let x_o = |i: usize| (0.2 + 0.01 * i as f64 * DT, 0.0);
@@ -339,4 +364,86 @@ fn two_minus_halves_shed_then_plus_half_absorbed() {
             ("object_absorption", absorbed_at, 0.5, 0.0, true),
         ]
     );
+}
+
+/// A pair that forms between two frames one output interval (1) apart and
+/// is first seen 0.8 apart (beyond pair_distance 0.5): one balanced pair
+/// formation, whose travel is the separation (emitting both from the
+/// object, 0.55 away each, would balance too, with more motion).
+#[test]
+fn a_pair_formed_between_two_frames_is_one_event() {
+    let fields: Vec<SyntheticField> = (0..6)
+        .map(|i| SyntheticField {
+            object_centre: (0.3, 0.0),
+            background: 0.2,
+            defects: if i >= 3 {
+                let s = 0.8 + 0.05 * (i - 3) as f64;
+                vec![(-1.25, 0.1 - s / 2.0, 0.5), (-1.25, 0.1 + s / 2.0, -0.5)]
+            } else {
+                vec![]
+            },
+            ..Default::default()
+        })
+        .collect();
+    let t = run_every(&fields, &[], 1.0);
+    let (e, travel) = only_event(&t);
+    assert_eq!(e, ("pair_formation", "bulk", 3, 0.0, 0.0, true));
+    assert!((travel.unwrap() - 0.8).abs() < 0.02, "{travel:?}");
+    assert_eq!(t.summary.n_unbalanced, 0);
+}
+
+/// The object 0.01 from the wall; a half-unit of winding moves from the
+/// object to the wall between two frames with nothing in the bulk (a +1/2
+/// crossing the gap faster than a frame): m_o and m_wall fall by 1/2
+/// together, one balanced gap transfer.
+#[test]
+fn a_half_defect_across_a_narrow_gap_is_one_gap_transfer() {
+    let fields: Vec<SyntheticField> = (0..5)
+        .map(|i| SyntheticField {
+            object_centre: (0.99, 0.0),
+            object_winding: if i < 2 { 0.5 } else { 0.0 },
+            ..Default::default()
+        })
+        .collect();
+    let t = run(&fields, &[]);
+    let m: Vec<(f64, f64)> = t.objects.iter().map(|o| (o.m_o, o.m_wall)).collect();
+    assert_eq!(m[1], (0.5, 0.5));
+    assert_eq!(m[2], (0.0, 0.0));
+    assert_eq!(
+        only_event(&t).0,
+        ("gap_transfer", "gap", 2, -0.5, -0.5, true)
+    );
+    assert!(t.defects.is_empty());
+}
+
+/// A -1/2 emitted by the object and first seen 0.45 from its surface (beyond
+/// boundary_distance 0.3) one output interval (1) later, while m_o rises by
+/// 1/2: within max_speed x interval of the object, so an object emission,
+/// balanced, with that distance as its travel.
+#[test]
+fn an_emission_first_seen_far_from_the_object_is_the_objects() {
+    let xo = (0.1, 0.0);
+    // inside the object (radius 1) until frame 2, then 0.45 out
+    let fields: Vec<SyntheticField> = (0..5)
+        .map(|i| SyntheticField {
+            object_centre: xo,
+            object_winding: 1.0,
+            defects: vec![(
+                xo.0 - if i < 2 {
+                    0.7
+                } else {
+                    1.45 + 0.02 * (i - 2) as f64
+                },
+                0.0,
+                -0.5,
+            )],
+            ..Default::default()
+        })
+        .collect();
+    let t = run_every(&fields, &[], 1.0);
+    let m_o: Vec<f64> = t.objects.iter().map(|o| o.m_o).collect();
+    assert_eq!(m_o, [0.5, 0.5, 1.0, 1.0, 1.0]);
+    let (e, travel) = only_event(&t);
+    assert_eq!(e, ("object_emission", "object", 2, 0.5, 0.0, true));
+    assert!((travel.unwrap() - 0.45).abs() < 0.03, "{travel:?}");
 }
