@@ -10,7 +10,7 @@ use activenem_schemas::mesh::MeshTopology;
 use activenem_schemas::proto;
 use activenem_schemas::recording::Recording;
 use activenem_schemas::scenario::Scenario;
-use activenem_schemas::tables::{DefectRow, ObjectRow, read_table, table_path};
+use activenem_schemas::tables::{DefectRow, EventRow, ObjectRow, read_table, table_path};
 use anyhow::{Context, bail};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -37,6 +37,14 @@ pub struct PlotArgs {
     /// e.g. `--movie 200:300:101`.
     #[arg(long, value_name = "T0:T1:N")]
     pub movie: Option<String>,
+    /// One figure of the first event of each kind in the tables' `events`
+    /// (pair formation and annihilation, emission from and absorption by
+    /// the object and the wall, a crossing of the gap, unbalanced): the
+    /// frame before it and the frame it is seen in, zoomed around it (0.9
+    /// model lengths across, wider by the motion the event needs), an
+    /// orange ring at its place.
+    #[arg(long)]
+    pub events: bool,
     /// Frames per second of the movie (1 to 50).
     #[arg(long, value_name = "F", default_value_t = 10.0)]
     pub fps: f64,
@@ -149,7 +157,8 @@ pub fn plot(args: PlotArgs) -> anyhow::Result<ExitCode> {
     let mut wanted: Vec<f64> = args.times.clone();
     let montage_times = montage.map_or_else(Vec::new, spaced);
     let movie_times = movie.map_or_else(Vec::new, spaced);
-    let last_only = wanted.is_empty() && montage_times.is_empty() && movie_times.is_empty();
+    let last_only =
+        wanted.is_empty() && montage_times.is_empty() && movie_times.is_empty() && !args.events;
     wanted.extend(&montage_times);
     wanted.extend(&movie_times);
     // one pass over the frames keeps the nearest to each wanted time
@@ -210,6 +219,7 @@ pub fn plot(args: PlotArgs) -> anyhow::Result<ExitCode> {
             defects,
             title,
             surface: arrows.surface(frame, scales),
+            zoom: None,
         };
         let stem = out.join(format!("field_t{:.1}", frame.t));
         written.extend(save_snapshot(&snap, &stem)?);
@@ -233,7 +243,7 @@ pub fn plot(args: PlotArgs) -> anyhow::Result<ExitCode> {
             bail!("{}: no frames to draw", args.recording.display());
         }
         let stem = out.join(format!("montage_t{t0}-{t1}_n{n}"));
-        written.extend(save_montage(&Montage { panels }, &stem)?);
+        written.extend(save_montage(&Montage { panels, columns: 3 }, &stem)?);
     }
     if let Some((t0, t1, n)) = movie {
         let from = n_snap + montage_times.len();
@@ -241,6 +251,10 @@ pub fn plot(args: PlotArgs) -> anyhow::Result<ExitCode> {
         let path = out.join(format!("movie_t{t0}-{t1}_n{n}.gif"));
         let delay = (1000.0 / args.fps).round() as u32;
         written.push(save_movie(&frames, &path, delay)?);
+    }
+    if args.events {
+        let stem = out.join("events");
+        written.extend(event_figure(&rec, &topology, &tables, &marks, &stem)?);
     }
     if written.is_empty() {
         bail!("{}: no frames to draw", args.recording.display());
@@ -330,7 +344,111 @@ fn panels<'a>(
                 defects,
                 title,
                 surface: arrows.surface(frame, scales),
+                zoom: None,
             }
         })
         .collect()
+}
+
+/// The event kinds in the order the events figure shows them.
+const EVENT_KINDS: [&str; 8] = [
+    "pair_formation",
+    "pair_annihilation",
+    "object_emission",
+    "object_absorption",
+    "wall_emission",
+    "wall_absorption",
+    "gap_transfer",
+    "unbalanced",
+];
+
+/// Half the width of an event's window (model lengths), at least; wider
+/// by the event's travel.
+const EVENT_WINDOW: f64 = 0.45;
+
+/// The first event of each kind in the `events` table in `tables`, drawn as
+/// the frame before it and the frame it is seen in, zoomed around its
+/// place (for an event without a position, the narrowest point of the gap
+/// between object and wall), to `<stem>.svg` and `<stem>.png`.
+fn event_figure(
+    rec: &Recording,
+    topology: &MeshTopology,
+    tables: &Path,
+    marks: &Marks,
+    stem: &Path,
+) -> anyhow::Result<Vec<PathBuf>> {
+    let path = table_path::<EventRow>(tables);
+    if !path.exists() {
+        bail!(
+            "{}: no events table (run `activenem track` first)",
+            tables.display()
+        );
+    }
+    let (events, meta) = read_table::<EventRow>(&path)?;
+    if meta.source_hash != rec.sha256 {
+        bail!(
+            "{}: made from another recording (source hash {}, this one {})",
+            path.display(),
+            meta.source_hash,
+            rec.sha256
+        );
+    }
+    let chosen: Vec<&EventRow> = EVENT_KINDS
+        .iter()
+        .filter_map(|k| events.iter().find(|e| e.kind == *k && e.frame >= 1))
+        .collect();
+    if chosen.is_empty() {
+        bail!("{}: no events to draw", path.display());
+    }
+    let wanted: Vec<u64> = chosen.iter().flat_map(|e| [e.frame - 1, e.frame]).collect();
+    let mut frames: std::collections::BTreeMap<u64, proto::Frame> = Default::default();
+    for (index, frame) in rec.frames().enumerate() {
+        let frame = frame?;
+        if wanted.contains(&(index as u64)) {
+            frames.insert(index as u64, frame);
+        }
+    }
+    let mut panels = Vec::new();
+    for e in &chosen {
+        let (Some(before), Some(at)) = (frames.get(&(e.frame - 1)), frames.get(&e.frame)) else {
+            continue;
+        };
+        // wide enough to hold where the defect came from or went to; an
+        // event without a position (across the gap) at the gap, closer in
+        let (centre, half) = if e.x.is_finite() && e.y.is_finite() {
+            let half = e.travel.map_or(EVENT_WINDOW, |d| EVENT_WINDOW.max(d + 0.2));
+            ((e.x, e.y), half)
+        } else {
+            (narrowest_gap(topology, at), EVENT_WINDOW / 3.0)
+        };
+        for (index, frame, when) in [(e.frame - 1, before, "before"), (e.frame, at, "at")] {
+            let (defects, _) = marks(index as usize, frame);
+            panels.push(FieldSnapshot {
+                topology,
+                frame,
+                defects,
+                title: format!("{} {when}: t = {:.1}", e.kind, frame.t),
+                surface: None,
+                zoom: Some((centre, half)),
+            });
+        }
+    }
+    Ok(save_montage(&Montage { panels, columns: 4 }, stem)?)
+}
+
+/// The midpoint between the object-surface node nearest the wall and the
+/// wall node nearest it, in `frame`.
+fn narrowest_gap(topology: &MeshTopology, frame: &proto::Frame) -> (f64, f64) {
+    let p = |i: u32| (frame.x[i as usize], frame.y[i as usize]);
+    let mut best = (f64::INFINITY, (0.0, 0.0));
+    for &o in &topology.object_loop {
+        for &w in &topology.wall_loop {
+            let (a, b) = (p(o), p(w));
+            let d = (a.0 - b.0).hypot(a.1 - b.1);
+            if d < best.0 {
+                best = (d, (0.5 * (a.0 + b.0), 0.5 * (a.1 + b.1)));
+            }
+        }
+    }
+    best.1
 }

@@ -797,3 +797,42 @@ fn plot_draws_snapshots_and_a_montage() {
         assert!(stderr(&o).contains(flag), "{flag} {bad}: {}", stderr(&o));
     }
 }
+
+/// `plot --events` on the stretch of a real chaotic run in data/regression
+/// (four events: two crossings of the gap, a pair formation, an
+/// annihilation): one figure of a before and an at panel per event kind,
+/// four panels to a row; refused with no events table.
+#[test]
+fn plot_draws_the_first_event_of_each_kind() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mcap = tmp.path().join("run.mcap");
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("data/regression/circle_chaotic_x05_t272-279.mcap"),
+        &mcap,
+    )
+    .unwrap();
+    let o = activenem(&["plot", mcap.to_str().unwrap(), "--events"], tmp.path());
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no events table"), "{}", stderr(&o));
+    let o = activenem(&["track", mcap.to_str().unwrap()], tmp.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = activenem(&["plot", mcap.to_str().unwrap(), "--events"], tmp.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let png = std::fs::read(tmp.path().join("plots/fields/events.png")).unwrap();
+    // IHDR: width and height, big-endian, at bytes 16..24
+    let (w, h) = (
+        u32::from_be_bytes(png[16..20].try_into().unwrap()),
+        u32::from_be_bytes(png[20..24].try_into().unwrap()),
+    );
+    // gap_transfer, pair_formation, pair_annihilation: 6 panels, 4 to a row
+    assert_eq!((w, h), (4 * 560, 2 * 520));
+    let svg = std::fs::read_to_string(tmp.path().join("plots/fields/events.svg")).unwrap();
+    for title in [
+        "pair_formation before: t = 276.0",
+        "pair_annihilation at: t = 278.0",
+        "gap_transfer at: t = 273.0",
+    ] {
+        assert!(svg.contains(title), "{title}");
+    }
+}

@@ -39,6 +39,9 @@ pub struct FieldSnapshot<'a> {
     /// The surface tractions and the object's velocity, or None to leave
     /// them out (also left out when the frame holds no tractions).
     pub surface: Option<Surface>,
+    /// A square window `(centre, half width)` to draw instead of the whole
+    /// container, with a ring around its centre (an event's place).
+    pub zoom: Option<((f64, f64), f64)>,
 }
 
 /// What the arrows on the object show, and their common scales (one per
@@ -182,7 +185,8 @@ impl Figure for FieldSnapshot<'_> {
         root.fill(&WHITE).map_err(s)?;
         let (w, _) = root.dim_in_pixel();
         let (field, bar) = root.split_horizontally(w.saturating_sub(90));
-        let ext = f.x.iter().chain(&f.y).map(|v| v.abs()).fold(0.0, f64::max) * 1.03;
+        let whole = f.x.iter().chain(&f.y).map(|v| v.abs()).fold(0.0, f64::max) * 1.03;
+        let ((cx, cy), ext) = self.zoom.unwrap_or(((0.0, 0.0), whole));
         // equal scales on both axes: the plotting area is the field area
         // less the caption (about 30 pixels) and the margins
         // a line under the field says what the arrows on the object are
@@ -225,7 +229,7 @@ impl Figure for FieldSnapshot<'_> {
             .caption(&self.title, ("sans-serif", 20))
             .margin(10)
             .margin_bottom(10 + below)
-            .build_cartesian_2d(-ex..ex, -ey..ey)
+            .build_cartesian_2d(cx - ex..cx + ex, cy - ey..cy + ey)
             .map_err(s)?;
         let (na, nr) = (t.n_ang(), t.n_rad());
         let node = |i: usize| (f.x[i], f.y[i]);
@@ -265,15 +269,35 @@ impl Figure for FieldSnapshot<'_> {
         }
         // the director on a square lattice of 32 points across (the node of
         // the mesh nearest each lattice point within half a spacing gives
-        // it), so that clustered rays do not crowd it
+        // it), so that clustered rays do not crowd it; in a window, at the
+        // nodes
         let h = 2.0 * ext / 32.0;
         let outline =
             |lp: &[u32]| -> Vec<(f64, f64)> { lp.iter().map(|&i| node(i as usize)).collect() };
         let (wall, object) = (outline(&t.wall_loop), outline(&t.object_loop));
         let mut segments = Vec::new();
-        for iy in 0..32 {
+        if self.zoom.is_some() {
+            // a window shows the director at every node in it: the data
+            let l = ext / 30.0;
+            for i in 0..n {
+                let (px, py) = (f.x[i], f.y[i]);
+                if (px - cx).abs() > ext || (py - cy).abs() > ext {
+                    continue;
+                }
+                let th = director_angle(f.d11[i], f.d12[i]);
+                let (dx, dy) = (l * th.cos(), l * th.sin());
+                segments.push(PathElement::new(
+                    vec![(px - dx, py - dy), (px + dx, py + dy)],
+                    BLACK.stroke_width(1),
+                ));
+            }
+        }
+        for iy in 0..if self.zoom.is_some() { 0 } else { 32 } {
             for ix in 0..32 {
-                let (px, py) = (-ext + h * (ix as f64 + 0.5), -ext + h * (iy as f64 + 0.5));
+                let (px, py) = (
+                    cx - ext + h * (ix as f64 + 0.5),
+                    cy - ext + h * (iy as f64 + 0.5),
+                );
                 if !inside(&wall, px, py) || inside(&object, px, py) {
                     continue;
                 }
@@ -362,7 +386,11 @@ impl Figure for FieldSnapshot<'_> {
         }
         // the defects
         let comet = 0.08 * ext;
-        for d in &self.defects {
+        let shown = |d: &&DefectRow| {
+            self.zoom
+                .is_none_or(|((zx, zy), w)| (d.x - zx).abs() <= w && (d.y - zy).abs() <= w)
+        };
+        for d in self.defects.iter().filter(shown) {
             if d.charge > 0.0 {
                 if let Some(o) = d.orientation {
                     chart
@@ -399,6 +427,20 @@ impl Figure for FieldSnapshot<'_> {
                     .map_err(s)?;
             }
         }
+        if let Some((c, w)) = self.zoom {
+            let ring: Vec<(f64, f64)> = (0..=48)
+                .map(|k| {
+                    let a = std::f64::consts::TAU * k as f64 / 48.0;
+                    (c.0 + 0.3 * w * a.cos(), c.1 + 0.3 * w * a.sin())
+                })
+                .collect();
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    ring,
+                    RGBColor(255, 127, 14).stroke_width(2),
+                )))
+                .map_err(s)?;
+        }
         // the colour bar of the order
         let mut cb = ChartBuilder::on(&bar)
             .margin_top(60)
@@ -431,16 +473,18 @@ pub fn save_snapshot(snap: &FieldSnapshot, stem: &Path) -> Result<Vec<PathBuf>, 
     save(snap, stem, (900, 820))
 }
 
-/// Several snapshots side by side, three to a row.
+/// Several snapshots side by side, `columns` to a row.
 pub struct Montage<'a> {
     /// The panels, in order.
     pub panels: Vec<FieldSnapshot<'a>>,
+    /// Panels per row (at most; fewer panels make one shorter row).
+    pub columns: usize,
 }
 
 impl Figure for Montage<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         root.fill(&WHITE).map_err(s)?;
-        let cols = self.panels.len().clamp(1, 3);
+        let cols = self.panels.len().clamp(1, self.columns.max(1));
         let rows = self.panels.len().div_ceil(cols);
         for (p, area) in self.panels.iter().zip(root.split_evenly((rows, cols))) {
             p.draw(&area)?;
@@ -451,7 +495,7 @@ impl Figure for Montage<'_> {
 
 /// Draws a montage to `<stem>.svg` and `<stem>.png`; returns both paths.
 pub fn save_montage(m: &Montage, stem: &Path) -> Result<Vec<PathBuf>, AnalyzeError> {
-    let cols = m.panels.len().clamp(1, 3) as u32;
+    let cols = m.panels.len().clamp(1, m.columns.max(1)) as u32;
     let rows = m.panels.len().div_ceil(cols as usize).max(1) as u32;
     save(m, stem, (cols * 560, rows * 520))
 }
