@@ -7,7 +7,8 @@ use super::{DEFAULT_SCENARIO, ScenarioArgs};
 use activenem_schemas::recording::Recording;
 use activenem_schemas::scenario::Scenario;
 use activenem_schemas::staged::Staged;
-use activenem_sim::simulation::{Ending, McapWriter, SimError, Simulation};
+use activenem_sim::nematic::RecordedD;
+use activenem_sim::simulation::{Ending, McapWriter, SimError, Simulation, mesh_of};
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
@@ -54,7 +55,24 @@ pub fn simulate(
 ) -> anyhow::Result<SimReport> {
     let mcap = dir.join("run.mcap");
     let partial = dir.join("run.mcap.partial");
-    let mut sim = Simulation::new(scenario.clone())?;
+    let mut sim = if resume.is_none() && !scenario.initial.from.is_empty() {
+        let source = recorded_start(&scenario)?;
+        let (sim, projected) = Simulation::new_from(scenario.clone(), &source)?;
+        eprintln!(
+            "starting from {} (object at ({:.6}, {:.6})){}",
+            scenario.initial.from,
+            source.x_o[0],
+            source.x_o[1],
+            if projected > 0 {
+                format!("; {projected} interpolated values of D projected onto lam1 = 0")
+            } else {
+                String::new()
+            }
+        );
+        sim
+    } else {
+        Simulation::new(scenario.clone())?
+    };
     // The checkpoint is checked (restored) before the partial file is
     // created: a refused resume leaves every file as it was, the input
     // (which may be this very `run.mcap.partial`) included.
@@ -155,18 +173,69 @@ pub fn simulate(
 }
 
 /// Loads the scenario for `sim`/`run`: a file, the embedded default, or the
-/// one recorded in a resumed file.
+/// one recorded in a resumed file. A fresh run from `initial.from` gets the
+/// recording's absolute path and its frame's object centre, so that the
+/// resolved scenario says where the run starts.
 pub fn load_scenario(
     file: Option<&Path>,
     sets: &[String],
     resume: Option<&Recording>,
 ) -> anyhow::Result<Scenario> {
-    Ok(match (file, resume) {
+    let mut s = match (file, resume) {
         (Some(path), _) => Scenario::from_file(path, sets)?,
         (None, Some(rec)) => Scenario::from_toml_str(&rec.config.scenario_toml, sets)
             .with_context(|| format!("the scenario recorded in {}", rec.path.display()))?,
         (None, None) => Scenario::from_toml_str(DEFAULT_SCENARIO, sets)
             .context("the embedded default scenario")?,
+    };
+    if resume.is_none() && !s.initial.from.is_empty() {
+        let abs = std::path::absolute(&s.initial.from)
+            .with_context(|| format!("initial.from = {:?}", s.initial.from))?;
+        s.initial.from = abs.to_string_lossy().into_owned();
+        s.geometry.object_centre = recorded_start(&s)?.x_o;
+    }
+    Ok(s)
+}
+
+/// The frame of `initial.from` at `initial.at` (or the last) of `s`, with
+/// the mesh it was recorded on.
+pub fn recorded_start(s: &Scenario) -> anyhow::Result<RecordedD> {
+    let path = Path::new(&s.initial.from);
+    let key = || format!("initial.from = {}", path.display());
+    let rec = Recording::open(path).with_context(key)?;
+    let source = Scenario::from_toml_str(&rec.config.scenario_toml, &[])
+        .with_context(|| format!("{}: the scenario recorded there", key()))?;
+    let mesh = mesh_of(&source).with_context(key)?;
+    let (mut chosen, mut first, mut last) = (None, f64::NAN, f64::NAN);
+    for f in rec.frames() {
+        let f = f.with_context(key)?;
+        if first.is_nan() {
+            first = f.t;
+        }
+        last = f.t;
+        match s.initial.at {
+            Some(at) if (f.t - at).abs() <= 1e-6 * at.abs().max(1.0) => {
+                chosen = Some(f);
+                break;
+            }
+            Some(_) => {}
+            None => chosen = Some(f),
+        }
+    }
+    let Some(f) = chosen else {
+        match s.initial.at {
+            Some(at) => bail!(
+                "initial.at = {at}: {} has no frame there (its frames run from t = {first} to {last})",
+                path.display()
+            ),
+            None => bail!("{}: no frame to start from", key()),
+        }
+    };
+    Ok(RecordedD {
+        mesh,
+        x_o: [f.x_o, f.y_o],
+        d11: f.d11,
+        d12: f.d12,
     })
 }
 

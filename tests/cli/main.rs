@@ -836,3 +836,68 @@ fn plot_draws_the_first_event_of_each_kind() {
         assert!(svg.contains(title), "{title}");
     }
 }
+
+/// `initial.from`: a run starts from a recorded frame. On the same mesh the
+/// first frame is the recorded one (D and the object's centre, bit for
+/// bit) and the resolved scenario holds the recording's absolute path and
+/// that centre; at another resolution it runs; `initial.at` picks a frame
+/// and names itself when there is none; without `initial.from` it is
+/// refused.
+#[test]
+fn a_run_starts_from_a_recorded_frame() {
+    let tmp = tempfile::tempdir().unwrap();
+    let a = tracked_smoke_run(tmp.path(), "a", &[]);
+    let src = Recording::open(&a.join("run.mcap")).unwrap();
+    let frames: Vec<_> = src.frames().map(Result::unwrap).collect();
+    let (last, mid) = (frames.last().unwrap(), &frames[2]);
+    let b = tracked_smoke_run(tmp.path(), "b", &["initial.from=a/run.mcap"]);
+    let first = Recording::open(&b.join("run.mcap"))
+        .unwrap()
+        .frames()
+        .next()
+        .unwrap()
+        .unwrap();
+    assert_eq!((first.t, first.x_o, first.y_o), (0.0, last.x_o, last.y_o));
+    assert_eq!((&first.d11, &first.d12), (&last.d11, &last.d12));
+    let toml = std::fs::read_to_string(b.join("scenario.toml")).unwrap();
+    let abs = a.join("run.mcap").canonicalize().unwrap();
+    assert!(
+        toml.contains(&format!("from = \"{}\"", abs.display())),
+        "{toml}"
+    );
+    let c = tracked_smoke_run(
+        tmp.path(),
+        "c",
+        &[
+            "initial.from=a/run.mcap",
+            &format!("initial.at={}", mid.t),
+            "discretisation.n_theta=20",
+        ],
+    );
+    let first = Recording::open(&c.join("run.mcap"))
+        .unwrap()
+        .frames()
+        .next()
+        .unwrap()
+        .unwrap();
+    assert_eq!((first.x_o, first.y_o), (mid.x_o, mid.y_o));
+    assert_ne!(first.d11.len(), mid.d11.len());
+    let scene = scenarios().join("circle_fixed_point_smoke.toml");
+    for (sets, key) in [
+        (
+            vec!["initial.from=a/run.mcap", "initial.at=0.7"],
+            "initial.at = 0.7",
+        ),
+        (vec!["initial.at=1"], "initial.at"),
+        (vec!["initial.from=none.mcap"], "initial.from"),
+    ] {
+        let mut args = vec!["run", scene.to_str().unwrap(), "-o", "d"];
+        for s in &sets {
+            args.extend(["--set", s]);
+        }
+        let o = activenem(&args, tmp.path());
+        assert_ne!(o.status.code(), Some(0), "{sets:?}");
+        assert!(stderr(&o).contains(key), "{sets:?}: {}", stderr(&o));
+        assert!(!tmp.path().join("d/run.mcap").exists());
+    }
+}

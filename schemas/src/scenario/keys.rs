@@ -35,7 +35,10 @@ const SECTIONS: &[(&str, &[&str])] = &[
     ("physics.ramp", &["alpha", "zeta", "d_t"]),
     ("physics.ramp.*", &["to", "t_start", "t_end"]),
     ("object", &["fixed", "u_x", "u_y", "omega"]),
-    ("initial", &["state", "lam1", "angle", "seed", "noise"]),
+    (
+        "initial",
+        &["state", "lam1", "angle", "seed", "noise", "from", "at"],
+    ),
     (
         "discretisation",
         &[

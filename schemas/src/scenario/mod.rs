@@ -382,6 +382,20 @@ pub struct Initial {
     /// anchoring is an exact steady state: without a perturbation nothing
     /// breaks its symmetry but rounding. Default 0.
     pub noise: f64,
+    /// A recording to start from: D and the object's position of its frame
+    /// at `initial.at` (interpolated onto this run's mesh when the
+    /// resolution differs), in place of `state`, `lam1`, `angle` and
+    /// `noise`; the container must be the recording's, and
+    /// `geometry.object_centre` is set to the frame's. The run's clock
+    /// starts at 0. A relative path is resolved against the current
+    /// directory and recorded absolute. Default: none.
+    #[serde(skip_serializing_if = "String::is_empty")]
+    pub from: String,
+    /// The time of the frame of `initial.from` to start from (model time;
+    /// a frame must be recorded within 1e-6 of it). Default: the last
+    /// frame.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub at: Option<f64>,
 }
 
 impl Default for Initial {
@@ -392,6 +406,8 @@ impl Default for Initial {
             angle: 0.0,
             seed: 1,
             noise: 0.0,
+            from: String::new(),
+            at: None,
         }
     }
 }

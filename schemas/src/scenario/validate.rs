@@ -251,6 +251,17 @@ impl Scenario {
         check("initial.lam1", i.lam1, &Range::closed(0.0, 0.5))?;
         check("initial.angle", i.angle, &Range::closed(-1e3, 1e3))?;
         check("initial.noise", i.noise, &Range::closed(0.0, 1.0))?;
+        if let Some(at) = i.at {
+            if i.from.is_empty() {
+                return Err(out_of_range(
+                    "initial.at",
+                    at,
+                    "is the time of a frame of initial.from, which is not given",
+                    "omit it, or give initial.from",
+                ));
+            }
+            check("initial.at", at, &Range::closed(0.0, 1e12))?;
+        }
 
         let d = &self.discretisation;
         let int_check = |key: &str, v: u32, lo: u32, hi: u32| {

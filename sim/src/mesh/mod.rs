@@ -195,7 +195,7 @@ pub fn contact_angle(
 }
 
 /// The structured O-grid.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Mesh {
     /// Container wall.
     pub container: Container,
@@ -488,6 +488,53 @@ impl Mesh {
         let (e, j) = (a / self.k, a % self.k);
         let (phi, _, g) = self.angle_at(x_o, e, self.gll[j]);
         (phi, g)
+    }
+
+    /// The element `e` and reference point `(xi, eta)` that object centre
+    /// `x_o` maps to physical point `p`, or None if `p` is not in the
+    /// fluid (beyond 1e-9 of its boundary): the ray through `p` from `x_o`
+    /// gives the lab angle and the radial coordinate `s`; the angular
+    /// element is the one whose edge angles bracket that angle, `eta` is
+    /// found by bisection (the angle increases with it), and `xi` follows
+    /// from `s` (linear in each radial element).
+    pub fn locate(&self, x_o: Vec2, p: Vec2) -> Option<(usize, f64, f64)> {
+        let (dx, dy) = (p[0] - x_o[0], p[1] - x_o[1]);
+        let rho = dx.hypot(dy);
+        if !(rho.is_finite() && rho > 0.0) {
+            return None;
+        }
+        let dir = [dx / rho, dy / rho];
+        let l = self.container.ray(x_o, dir).t;
+        let s = (rho - self.radius) / (l - self.radius);
+        if !(-1e-9..=1.0 + 1e-9).contains(&s) {
+            return None;
+        }
+        let s = s.clamp(0.0, 1.0);
+        let er = (0..self.n_r)
+            .find(|&e| s <= self.s_edges[e + 1])
+            .unwrap_or(self.n_r - 1);
+        let (s0, s1) = (self.s_edges[er], self.s_edges[er + 1]);
+        let xi = (2.0 * (s - s0) / (s1 - s0) - 1.0).clamp(-1.0, 1.0);
+        let phi = dy.atan2(dx);
+        for et in 0..self.n_theta {
+            let p0 = self.angle_at(x_o, et, -1.0).0;
+            let p1 = self.angle_at(x_o, et, 1.0).0;
+            let target = p0 + (phi - p0).rem_euclid(2.0 * PI);
+            if target > p1 {
+                continue;
+            }
+            let (mut lo, mut hi) = (-1.0f64, 1.0f64);
+            for _ in 0..64 {
+                let mid = 0.5 * (lo + hi);
+                if self.angle_at(x_o, et, mid).0 < target {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            return Some((et * self.n_r + er, xi, 0.5 * (lo + hi)));
+        }
+        None
     }
 
     /// Graded radial coordinate of radial node index `r`.

@@ -40,9 +40,11 @@
 
 mod initial;
 mod operator;
+mod transfer;
 
 pub use initial::{InitialField, director_angle, initial_d, random_modes};
 pub use operator::{DEFAULT_FACTORIZATION, DOperator, OperatorError, QuadGeometry};
+pub use transfer::{RecordedD, transfer_d};
 
 use crate::closure::{Closure, ClosureError, Sym2};
 use crate::fem::{GEOM_STRIDE, Tabulation};

@@ -14,8 +14,9 @@ mod writers;
 
 pub use writers::{McapWriter, MemoryWriter, Recorded, Schedule, Writer, run_config};
 
+use crate::geometry::Vec2;
 use crate::mesh::Mesh;
-use crate::nematic::{InitialField, initial_d};
+use crate::nematic::{InitialField, RecordedD, initial_d, transfer_d};
 use crate::step::checkpoint::Checkpointed;
 use crate::step::{FlowOutput, SolverParams, StepError, StepParams, Stepper};
 use crate::stokes::RigidDof;
@@ -159,6 +160,41 @@ impl Simulation {
             d11,
             d12,
         );
+        Self::with_state(scenario, mesh, x_o, d)
+    }
+
+    /// Sets up a run of `scenario` from a recorded D (`initial.from`):
+    /// `geometry.object_centre` becomes the recording's, and D is carried
+    /// onto this run's mesh ([`transfer_d`]: copied on the same mesh,
+    /// interpolated otherwise). Also returns how many interpolated values
+    /// were projected onto the physical set.
+    pub fn new_from(mut scenario: Scenario, source: &RecordedD) -> Result<(Self, usize), SimError> {
+        scenario.geometry.object_centre = source.x_o;
+        let mesh = mesh_of(&scenario)?;
+        if mesh.container != source.mesh.container || mesh.radius != source.mesh.radius {
+            return Err(SimError::Setup(format!(
+                "initial.from: the recording's container {:?} with an object of radius {} is not \
+                 this scenario's {:?} with radius {}",
+                source.mesh.container, source.mesh.radius, mesh.container, mesh.radius
+            )));
+        }
+        let n = mesh.n_nodes();
+        let mut d = vec![0.0; 2 * n];
+        let (d11, d12) = d.split_at_mut(n);
+        let projected = transfer_d(source, &mesh, d11, d12)
+            .map_err(|e| SimError::Setup(format!("initial.from: {e}")))?;
+        let x_o = source.x_o;
+        Ok((Self::with_state(scenario, mesh, x_o, d)?, projected))
+    }
+
+    /// A run of `scenario` on `mesh` from object centre `x_o` and nodal D
+    /// `d` (`D11` then `D12`).
+    fn with_state(
+        scenario: Scenario,
+        mesh: Mesh,
+        x_o: Vec2,
+        d: Vec<f64>,
+    ) -> Result<Self, SimError> {
         let rigid = scenario.object.dofs().map(|dof| match dof {
             Dof::Free => RigidDof::Free,
             Dof::Prescribed(v) => RigidDof::Prescribed(v),

@@ -343,3 +343,64 @@ fn dips_shrink_under_refinement() {
     );
     assert!(dips.windows(2).all(|w| w[1] < w[0]), "dips {dips:?}");
 }
+
+/// D carried from a recorded mesh onto another (`initial.from` at another
+/// resolution): a smooth physical field sampled on meshes of k = 3 and
+/// 8 x 2, 16 x 4, 32 x 8 elements and carried onto a fixed k = 4, 20 x 3
+/// mesh has its error fall near the interpolant's order h^(k+1) = h^4
+/// (largest errors 0.17, 1.4e-2, 1.2e-3: rates 3.6 and 3.6); on the same
+/// mesh the values are copied exactly. The object is off centre in a
+/// circle.
+#[test]
+fn recorded_d_carries_onto_another_mesh_at_the_interpolants_order() {
+    use activenem_sim::geometry::Container;
+    use activenem_sim::mesh::Mesh;
+    use activenem_sim::nematic::{RecordedD, transfer_d};
+    let x_o = [0.35, -0.2];
+    // D = lam2 n n + lam1 (I - n n), theta and lam1 smooth
+    let field = |x: f64, y: f64| {
+        let th = 0.8 * x - 0.5 * y * y + 0.3 * (2.0 * y).sin();
+        let l1 = 0.2 + 0.1 * (x * y).cos();
+        let (s, c) = th.sin_cos();
+        ((1.0 - l1) * c * c + l1 * s * s, (1.0 - 2.0 * l1) * c * s)
+    };
+    let target = Mesh::new(Container::PAPER_CIRCLE, 1.0, 4, 20, 3, 1.0).unwrap();
+    let (tx, ty) = target.node_positions(x_o);
+    let mut errors = Vec::new();
+    for (nt, nr) in [(8, 2), (16, 4), (32, 8)] {
+        let src = Mesh::new(Container::PAPER_CIRCLE, 1.0, 3, nt, nr, 1.0).unwrap();
+        let (x, y) = src.node_positions(x_o);
+        let (d11, d12): (Vec<f64>, Vec<f64>) = x.iter().zip(&y).map(|(&a, &b)| field(a, b)).unzip();
+        let rec = RecordedD {
+            mesh: src,
+            x_o,
+            d11,
+            d12,
+        };
+        let n = target.n_nodes();
+        let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+        let projected = transfer_d(&rec, &target, &mut a, &mut b).unwrap();
+        assert_eq!(projected, 0);
+        let err = (0..n).fold(0.0f64, |m, g| {
+            let (w11, w12) = field(tx[g], ty[g]);
+            m.max((a[g] - w11).abs()).max((b[g] - w12).abs())
+        });
+        errors.push(err);
+    }
+    let rates: Vec<f64> = errors.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
+    println!("errors {errors:?}, rates {rates:?}");
+    assert!(rates.iter().all(|&r| r > 3.5), "{errors:?} {rates:?}");
+    // the same mesh: a copy
+    let (x, y) = target.node_positions(x_o);
+    let (d11, d12): (Vec<f64>, Vec<f64>) = x.iter().zip(&y).map(|(&a, &b)| field(a, b)).unzip();
+    let rec = RecordedD {
+        mesh: target.clone(),
+        x_o,
+        d11: d11.clone(),
+        d12: d12.clone(),
+    };
+    let n = target.n_nodes();
+    let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+    transfer_d(&rec, &target, &mut a, &mut b).unwrap();
+    assert_eq!((a, b), (d11, d12));
+}

@@ -412,3 +412,48 @@ fn contact_clustering_gathers_rays_where_the_gap_closes() {
     let e = Mesh::new(Container::PAPER_ELLIPSE, 1.0, 3, 24, 4, 1.0).unwrap();
     assert!(e.with_contact_clustering(0.3).is_err());
 }
+
+/// `Mesh::locate` inverts the map: points of known reference coordinates in
+/// every container and layout (uniform, clustered with contact gathering,
+/// aligned) are found in their element at those coordinates to 1e-9;
+/// points outside the fluid are not found.
+#[test]
+fn locate_inverts_the_map() {
+    let meshes = [
+        (
+            Mesh::new(Container::PAPER_CIRCLE, 1.0, 3, 12, 3, 2.0).unwrap(),
+            [0.4, -0.3],
+        ),
+        (
+            Mesh::new(Container::PAPER_CIRCLE, 1.0, 3, 24, 4, 1.0)
+                .unwrap()
+                .with_ray_clustering(0.6)
+                .unwrap()
+                .with_contact_clustering(0.3)
+                .unwrap(),
+            [0.9, 0.2],
+        ),
+        (
+            Mesh::new(Container::PAPER_ELLIPSE, 1.0, 4, 16, 3, 1.5).unwrap(),
+            [0.3, 0.2],
+        ),
+        (
+            Mesh::new(Container::PAPER_SQUARE, 1.0, 3, 20, 3, 2.0).unwrap(),
+            [-0.4, 0.5],
+        ),
+    ];
+    for (m, x_o) in &meshes {
+        let mut worst = 0.0f64;
+        for e in 0..m.n_elements() {
+            for &(xi, eta) in &[(-0.7, 0.3), (0.2, -0.9), (0.95, 0.95), (0.0, 0.0)] {
+                let p = m.map(*x_o, e, xi, eta).x;
+                let (e2, xi2, eta2) = m.locate(*x_o, p).unwrap();
+                assert_eq!(e2, e, "{:?} at {p:?}", m.layout);
+                worst = worst.max((xi2 - xi).abs()).max((eta2 - eta).abs());
+            }
+        }
+        assert!(worst < 1e-9, "{:?}: {worst:e}", m.layout);
+        assert!(m.locate(*x_o, *x_o).is_none(), "the object's centre");
+        assert!(m.locate(*x_o, [5.0, 0.0]).is_none(), "outside the wall");
+    }
+}
