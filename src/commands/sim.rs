@@ -174,8 +174,10 @@ pub fn simulate(
 
 /// Loads the scenario for `sim`/`run`: a file, the embedded default, or the
 /// one recorded in a resumed file. A fresh run from `initial.from` gets the
-/// recording's absolute path and its frame's object centre, so that the
-/// resolved scenario says where the run starts.
+/// recording's absolute path (a relative one is taken from the scenario
+/// file's folder, or from the current directory when `--set` gives it) and
+/// its frame's object centre, so that the resolved scenario says where the
+/// run starts.
 pub fn load_scenario(
     file: Option<&Path>,
     sets: &[String],
@@ -189,8 +191,18 @@ pub fn load_scenario(
             .context("the embedded default scenario")?,
     };
     if resume.is_none() && !s.initial.from.is_empty() {
-        let abs = std::path::absolute(&s.initial.from)
-            .with_context(|| format!("initial.from = {:?}", s.initial.from))?;
+        // relative to the scenario file when the file gives it, to the
+        // current directory when --set does
+        let given = Path::new(&s.initial.from);
+        let from_set = sets
+            .iter()
+            .any(|v| v.trim_start().starts_with("initial.from"));
+        let rel = match file.and_then(Path::parent) {
+            Some(dir) if !from_set && given.is_relative() => dir.join(given),
+            _ => given.to_path_buf(),
+        };
+        let abs = std::fs::canonicalize(&rel)
+            .with_context(|| format!("initial.from = {}", rel.display()))?;
         s.initial.from = abs.to_string_lossy().into_owned();
         s.geometry.object_centre = recorded_start(&s)?.x_o;
     }

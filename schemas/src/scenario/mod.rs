@@ -387,8 +387,9 @@ pub struct Initial {
     /// resolution differs), in place of `state`, `lam1`, `angle` and
     /// `noise`; the container must be the recording's, and
     /// `geometry.object_centre` is set to the frame's. The run's clock
-    /// starts at 0. A relative path is resolved against the current
-    /// directory and recorded absolute. Default: none.
+    /// starts at 0. A relative path is taken from the scenario file's
+    /// folder (from the current directory when `--set` gives it) and
+    /// recorded absolute. Default: none.
     #[serde(skip_serializing_if = "String::is_empty")]
     pub from: String,
     /// The time of the frame of `initial.from` to start from (model time;
