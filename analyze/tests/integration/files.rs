@@ -13,12 +13,34 @@ use common_synth::*;
 use std::f64::consts::TAU;
 use std::path::Path;
 
+/// The run config the synthetic tables carry: the paper's limit-cycle
+/// parameters, no ramps (overrides on top).
+const BASE: &str = r#"
+name = "circle_limit_cycle"
+[geometry]
+container = "circle"
+radius = 2.0
+object_radius = 1.0
+object_centre = [0.5, 0.0]
+[physics]
+alpha = 5.0
+zeta = 0.7
+d_t = 0.01
+[initial]
+state = "uniform"
+[discretisation]
+k = 3
+n_theta = 24
+n_r = 4
+grading = 2.0
+dt = 0.02
+[run]
+t_end = 6000.0
+"#;
+
 fn scenario(overrides: &[&str]) -> String {
-    let path =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/scenarios/circle_limit_cycle.toml");
-    let text = std::fs::read_to_string(path).unwrap();
     let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
-    Scenario::from_toml_str(&text, &o).unwrap().to_toml()
+    Scenario::from_toml_str(BASE, &o).unwrap().to_toml()
 }
 
 /// Writes the four tables of a run into `dir`; events at `event_times`
