@@ -841,9 +841,8 @@ mod tests {
     /// the polynomial windings): a +1/2 and a -1/2 0.08 apart and another
     /// +1/2 0.25 from the object all end while m_o rises by 1/2. The least
     /// motion that balances it: the pair annihilates, the other +1/2 is
-    /// absorbed by the object (here 0.35 from it: the nearest-boundary rule,
-    /// which gave a boundary only what lay within boundary_distance = 0.3,
-    /// left it and m_o's change unexplained).
+    /// absorbed by the object, 0.35 from it (beyond boundary_distance = 0.3
+    /// but within max_speed x interval = 1).
     #[test]
     fn the_least_motion_that_balances_every_charge() {
         let deaths = [
