@@ -164,6 +164,34 @@ pub fn blueprint(with_tables: bool) -> Blueprint {
     .with_time_panel(time)
 }
 
+/// How long one round of [`flush_to_file`] waits.
+const FLUSH_ROUND: std::time::Duration = std::time::Duration::from_secs(5);
+
+/// Flushes `rec` into the file `path` its sink writes. Rerun's file writer
+/// thread ends on a failed write (a full disk), and a flush without a
+/// deadline then waits for it forever: so the flush waits in rounds of
+/// [`FLUSH_ROUND`], and goes on only while the file still grows.
+fn flush_to_file(rec: &re_sdk::RecordingStream, path: &std::path::Path) -> Result<(), String> {
+    let mut last = None;
+    loop {
+        match rec.flush_with_timeout(FLUSH_ROUND) {
+            Ok(()) => return Ok(()),
+            Err(re_sdk::sink::SinkFlushError::Timeout) => {
+                let len = std::fs::metadata(path).map(|m| m.len()).ok();
+                if len == last {
+                    return Err(format!(
+                        "the file stopped growing at {} bytes for {} s",
+                        len.unwrap_or(0),
+                        FLUSH_ROUND.as_secs()
+                    ));
+                }
+                last = len;
+            }
+            Err(e) => return Err(e.to_string()),
+        }
+    }
+}
+
 /// Replays `run` into `sink`: see the module docs for what is logged.
 pub fn replay(run: &Run, sink: &Sink, opts: &ViewOptions) -> Result<ReplaySummary, ViewError> {
     let start = Instant::now();
@@ -202,9 +230,11 @@ pub fn replay(run: &Run, sink: &Sink, opts: &ViewOptions) -> Result<ReplaySummar
     rec.set_log_time_enabled(false);
     rec.set_log_tick_enabled(false);
     let logged = log_run(&rec, run, opts).and_then(|s| {
-        rec.flush_blocking().map_err(|e| match sink {
-            // Rerun's file writer ends on a failed write (a full disk) and
-            // the flush then reports only that it ended
+        let flushed = match &tmp {
+            Some(t) => flush_to_file(&rec, t),
+            None => rec.flush_blocking().map_err(|e| e.to_string()),
+        };
+        flushed.map_err(|e| match sink {
             Sink::Save(path) => ViewError::Output {
                 path: path.clone(),
                 message: format!(
@@ -212,11 +242,19 @@ pub fn replay(run: &Run, sink: &Sink, opts: &ViewOptions) -> Result<ReplaySummar
                      a full disk?); the old file, if any, is untouched"
                 ),
             },
-            Sink::Spawn => rr(e),
+            Sink::Spawn => ViewError::Rerun(e),
         })?;
         Ok(s)
     });
-    drop(rec);
+    if logged.is_err() && tmp.is_some() {
+        // Dropping the stream flushes once more without a deadline, which
+        // never returns when the file writer has ended (above); the process
+        // is about to exit with the error, so its threads are left to end
+        // with it.
+        std::mem::forget(rec);
+    } else {
+        drop(rec);
+    }
     let mut summary = match logged {
         Ok(s) => s,
         Err(e) => {
