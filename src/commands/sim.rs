@@ -7,8 +7,7 @@ use super::{DEFAULT_SCENARIO, ScenarioArgs};
 use activenem_schemas::recording::Recording;
 use activenem_schemas::scenario::Scenario;
 use activenem_schemas::staged::Staged;
-use activenem_sim::nematic::RecordedD;
-use activenem_sim::simulation::{Ending, McapWriter, SimError, Simulation, mesh_of};
+use activenem_sim::simulation::{Ending, McapWriter, SimError, Simulation, recorded_start};
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
@@ -69,6 +68,15 @@ pub fn simulate(
                 String::new()
             }
         );
+        sim
+    } else if resume.is_some() {
+        // the state comes from the checkpoint: set up from the pattern,
+        // keep the scenario as given (initial.from included)
+        let mut pattern = scenario.clone();
+        pattern.initial.from.clear();
+        pattern.initial.at = None;
+        let mut sim = Simulation::new(pattern)?;
+        sim.scenario = scenario.clone();
         sim
     } else {
         Simulation::new(scenario.clone())?
@@ -191,64 +199,14 @@ pub fn load_scenario(
             .context("the embedded default scenario")?,
     };
     if resume.is_none() && !s.initial.from.is_empty() {
-        // relative to the scenario file when the file gives it, to the
-        // current directory when --set does
-        let given = Path::new(&s.initial.from);
-        let from_set = sets
-            .iter()
-            .any(|v| v.trim_start().starts_with("initial.from"));
-        let rel = match file.and_then(Path::parent) {
-            Some(dir) if !from_set && given.is_relative() => dir.join(given),
-            _ => given.to_path_buf(),
-        };
-        let abs = std::fs::canonicalize(&rel)
-            .with_context(|| format!("initial.from = {}", rel.display()))?;
+        // Scenario::from_file made a relative path in the file the file's
+        // folder's; one from --set is the current directory's
+        let abs = std::fs::canonicalize(&s.initial.from)
+            .with_context(|| format!("initial.from = {}", s.initial.from))?;
         s.initial.from = abs.to_string_lossy().into_owned();
         s.geometry.object_centre = recorded_start(&s)?.x_o;
     }
     Ok(s)
-}
-
-/// The frame of `initial.from` at `initial.at` (or the last) of `s`, with
-/// the mesh it was recorded on.
-pub fn recorded_start(s: &Scenario) -> anyhow::Result<RecordedD> {
-    let path = Path::new(&s.initial.from);
-    let key = || format!("initial.from = {}", path.display());
-    let rec = Recording::open(path).with_context(key)?;
-    let source = Scenario::from_toml_str(&rec.config.scenario_toml, &[])
-        .with_context(|| format!("{}: the scenario recorded there", key()))?;
-    let mesh = mesh_of(&source).with_context(key)?;
-    let (mut chosen, mut first, mut last) = (None, f64::NAN, f64::NAN);
-    for f in rec.frames() {
-        let f = f.with_context(key)?;
-        if first.is_nan() {
-            first = f.t;
-        }
-        last = f.t;
-        match s.initial.at {
-            Some(at) if (f.t - at).abs() <= 1e-6 * at.abs().max(1.0) => {
-                chosen = Some(f);
-                break;
-            }
-            Some(_) => {}
-            None => chosen = Some(f),
-        }
-    }
-    let Some(f) = chosen else {
-        match s.initial.at {
-            Some(at) => bail!(
-                "initial.at = {at}: {} has no frame there (its frames run from t = {first} to {last})",
-                path.display()
-            ),
-            None => bail!("{}: no frame to start from", key()),
-        }
-    };
-    Ok(RecordedD {
-        mesh,
-        x_o: [f.x_o, f.y_o],
-        d11: f.d11,
-        d12: f.d12,
-    })
 }
 
 /// Refuses a fresh run into `dir` that would replace its `run.mcap`, or the

@@ -734,7 +734,19 @@ impl Scenario {
             path: path.display().to_string(),
             source,
         })?;
-        Self::from_toml_str(&text, overrides)
+        let mut s = Self::from_toml_str(&text, overrides)?;
+        // a relative initial.from in the file is the file's folder's
+        let from_set = overrides
+            .iter()
+            .any(|v| v.trim_start().starts_with("initial.from"));
+        if let Some(dir) = path.parent()
+            && !from_set
+            && !s.initial.from.is_empty()
+            && Path::new(&s.initial.from).is_relative()
+        {
+            s.initial.from = dir.join(&s.initial.from).to_string_lossy().into_owned();
+        }
+        Ok(s)
     }
 
     /// The resolved scenario as TOML, every key explicit.

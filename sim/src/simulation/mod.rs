@@ -10,8 +10,10 @@
 //! criteria; advance to `n + 1`.
 
 pub mod bench;
+mod start;
 mod writers;
 
+pub use start::recorded_start;
 pub use writers::{McapWriter, MemoryWriter, Recorded, Schedule, Writer, run_config};
 
 use crate::geometry::Vec2;
@@ -131,8 +133,16 @@ pub fn params_at(s: &Scenario, t: f64) -> StepParams {
 }
 
 impl Simulation {
-    /// Sets up a run of `scenario` from its initial condition.
+    /// Sets up a run of `scenario` from the pattern of `initial.state`
+    /// (refused when `initial.from` is set: see
+    /// [`Simulation::from_scenario`]).
     pub fn new(scenario: Scenario) -> Result<Self, SimError> {
+        if !scenario.initial.from.is_empty() {
+            return Err(SimError::Setup(format!(
+                "initial.from = {}: a recorded start (Simulation::from_scenario or new_from)",
+                scenario.initial.from
+            )));
+        }
         let mesh = mesh_of(&scenario)?;
         let x_o = scenario.geometry.object_centre;
         let (x, y) = mesh.node_positions(x_o);

@@ -27,7 +27,7 @@ fn coarse(sets: &[&str]) -> Scenario {
 }
 
 fn run(s: Scenario) -> (MemoryWriter, Ending) {
-    let mut sim = Simulation::new(s).unwrap();
+    let mut sim = Simulation::from_scenario(s).unwrap();
     let mem = MemoryWriter::new(Schedule::of(&sim.scenario));
     sim.add_writer(Box::new(mem.clone()));
     let ending = sim.run(|_| {}).unwrap();
