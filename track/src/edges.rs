@@ -64,8 +64,6 @@ pub struct EdgeWindings {
     counts: Vec<i32>,
     val: Vec<f64>,
     der: Vec<f64>,
-    /// Edges that needed bisection this frame.
-    pub bisected: usize,
 }
 
 impl EdgeWindings {
@@ -144,13 +142,7 @@ impl EdgeWindings {
             counts: vec![0; n_edges],
             val: vec![0.0; np],
             der,
-            bisected: 0,
         }
-    }
-
-    /// Number of distinct edges.
-    pub fn n_edges(&self) -> usize {
-        self.edges.len()
     }
 
     /// The director angle of the interpolant at reference coordinate `x` of
@@ -168,25 +160,21 @@ impl EdgeWindings {
 
     /// The wrap count from `(xa, ta)` to `(xb, tb)` along a line, bisected
     /// while the increment exceeds pi/4.
-    #[allow(clippy::too_many_arguments)]
     fn count_between(
         &mut self,
         start: usize,
         (xa, ta): (f64, f64),
         (xb, tb): (f64, f64),
         depth: u32,
-        d11: &[f64],
-        d12: &[f64],
-        split: &mut bool,
+        (d11, d12): (&[f64], &[f64]),
     ) -> i32 {
         if depth >= MAX_DEPTH || wrapped_increment(ta, tb).abs() <= FRAC_PI_4 {
             return wrap_count(ta, tb);
         }
-        *split = true;
         let xm = 0.5 * (xa + xb);
         let tm = self.angle_at(start, xm, d11, d12);
-        self.count_between(start, (xa, ta), (xm, tm), depth + 1, d11, d12, split)
-            + self.count_between(start, (xm, tm), (xb, tb), depth + 1, d11, d12, split)
+        self.count_between(start, (xa, ta), (xm, tm), depth + 1, (d11, d12))
+            + self.count_between(start, (xm, tm), (xb, tb), depth + 1, (d11, d12))
     }
 
     /// Counts every edge of the frame with nodal angles `theta` and nodal
@@ -194,7 +182,6 @@ impl EdgeWindings {
     pub fn update(&mut self, theta: &[f64], d11: &[f64], d12: &[f64]) {
         let np = self.k + 1;
         let mut samples = [(0.0f64, 0.0f64); SAMPLES + 1];
-        self.bisected = 0;
         for e in 0..self.edges.len() {
             let Edge { line, seg, forward } = self.edges[e];
             let (start, s) = (line as usize, seg as usize);
@@ -217,12 +204,10 @@ impl EdgeWindings {
             if !forward {
                 samples.reverse();
             }
-            let mut split = false;
             let mut c = 0;
             for w in 0..SAMPLES {
-                c += self.count_between(start, samples[w], samples[w + 1], 0, d11, d12, &mut split);
+                c += self.count_between(start, samples[w], samples[w + 1], 0, (d11, d12));
             }
-            self.bisected += usize::from(split);
             self.counts[e] = c;
         }
     }
