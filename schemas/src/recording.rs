@@ -44,17 +44,21 @@ pub enum Topic {
     Diagnostics,
     /// `/checkpoint`: [`proto::Checkpoint`], every checkpoint interval.
     Checkpoint,
+    /// `/defects`: [`proto::DefectObservation`], every `run.defect_every`
+    /// steps (none when it is 0, and in recordings made before it existed).
+    Defects,
 }
 
 impl Topic {
     /// Every topic, in channel order.
-    pub const ALL: [Topic; 6] = [
+    pub const ALL: [Topic; 7] = [
         Topic::Config,
         Topic::Topology,
         Topic::Frame,
         Topic::Object,
         Topic::Diagnostics,
         Topic::Checkpoint,
+        Topic::Defects,
     ];
 
     /// The topic name.
@@ -66,6 +70,7 @@ impl Topic {
             Topic::Object => "/object",
             Topic::Diagnostics => "/diagnostics",
             Topic::Checkpoint => "/checkpoint",
+            Topic::Defects => "/defects",
         }
     }
 
@@ -78,6 +83,7 @@ impl Topic {
             Topic::Object => "activenem.v1.ObjectState",
             Topic::Diagnostics => "activenem.v1.Diagnostics",
             Topic::Checkpoint => "activenem.v1.Checkpoint",
+            Topic::Defects => "activenem.v1.DefectObservation",
         }
     }
 
@@ -267,6 +273,11 @@ impl RecordingWriter {
         self.write(Topic::Diagnostics, d.t, d)
     }
 
+    /// Writes a defect observation.
+    pub fn write_defects(&mut self, d: &proto::DefectObservation) -> Result<(), RecordingError> {
+        self.write(Topic::Defects, d.t, d)
+    }
+
     /// Writes a checkpoint and flushes, so it survives a crash.
     pub fn write_checkpoint(&mut self, c: &proto::Checkpoint) -> Result<(), RecordingError> {
         self.write(Topic::Checkpoint, c.t, c)?;
@@ -301,6 +312,8 @@ pub struct Recording {
     pub objects: Vec<proto::ObjectState>,
     /// Every diagnostics record.
     pub diagnostics: Vec<proto::Diagnostics>,
+    /// Every in-situ defect observation (`/defects`), in file order.
+    pub observations: Vec<proto::DefectObservation>,
     /// The last complete checkpoint.
     pub last_checkpoint: Option<proto::Checkpoint>,
     /// Number of frames.
@@ -386,6 +399,7 @@ impl Recording {
         let mut topology = None;
         let mut objects = Vec::new();
         let mut diagnostics = Vec::new();
+        let mut observations = Vec::new();
         let mut last_checkpoint = None;
         let mut n_frames = 0;
         let mut counts = BTreeMap::<Topic, usize>::new();
@@ -408,6 +422,7 @@ impl Recording {
                 Topic::Object => objects.push(decode(path, topic, index, data)?),
                 Topic::Diagnostics => diagnostics.push(decode(path, topic, index, data)?),
                 Topic::Checkpoint => last_checkpoint = Some(decode(path, topic, index, data)?),
+                Topic::Defects => observations.push(decode(path, topic, index, data)?),
             }
             Ok(())
         });
@@ -481,6 +496,7 @@ impl Recording {
             topology,
             objects,
             diagnostics,
+            observations,
             last_checkpoint,
             n_frames,
             truncated,

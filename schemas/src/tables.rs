@@ -316,10 +316,12 @@ table!(
 });
 
 table!(
-    /// One row per defect per frame.
+    /// One row per defect per observation: per frame, and per in-situ
+    /// observation (`/defects`, every `run.defect_every` steps) between
+    /// frames when the recording has them.
     DefectRow, "defects", {
-    /// Frame index.
-    frame: u64,
+    /// Frame index; null for an in-situ observation between frames.
+    frame: Option<u64>,
     /// Simulated time.
     t: f64,
     /// Track the defect belongs to.
@@ -338,6 +340,9 @@ table!(
     /// found by Newton inside its sub-cell; false: Newton did not converge
     /// there and the core is placed at the sub-cell's centre.
     core_converged: bool,
+    /// The solver step of the observation (null in tables written before
+    /// it was recorded).
+    step: Option<u64>,
 });
 
 table!(
@@ -347,15 +352,17 @@ table!(
     id: i64,
     /// Charge.
     charge: f64,
-    /// Time of the first frame.
+    /// Time of its first observation.
     birth_t: f64,
-    /// First frame.
-    birth_frame: u64,
+    /// The first frame it is seen in; null if it is seen only between
+    /// frames (in-situ observations).
+    birth_frame: Option<u64>,
     /// How it was born: pair_formation, object_emission, wall_emission, initial.
     birth_kind: String,
-    /// Time of the last frame, null if alive at the end.
+    /// Time of its last observation, null if alive at the end.
     death_t: Option<f64>,
-    /// Last frame, null if alive at the end.
+    /// The last frame it is seen in, null if alive at the end or seen only
+    /// between frames.
     death_frame: Option<u64>,
     /// How it died: pair_annihilation, object_absorption, wall_absorption; null if alive.
     death_kind: Option<String>,
@@ -364,10 +371,12 @@ table!(
 table!(
     /// One row per birth or death event.
     EventRow, "events", {
-    /// Time of the event (the frame where it is first seen).
+    /// Time of the observation where the event is first seen (a frame, or
+    /// an in-situ observation between frames).
     t: f64,
-    /// Frame.
-    frame: u64,
+    /// The first frame at or after it (whose field shows its outcome);
+    /// null for an event after the last frame.
+    frame: Option<u64>,
     /// pair_formation, pair_annihilation, object_emission, object_absorption,
     /// wall_emission, wall_absorption, gap_transfer, unbalanced.
     kind: String,
@@ -393,6 +402,9 @@ table!(
     travel: Option<f64>,
     /// Why an unbalanced row is not explained; null when balanced.
     why: Option<String>,
+    /// The time of the observation before `t`: the event happened in
+    /// `(t_before, t]` (null in tables written before it was recorded).
+    t_before: Option<f64>,
 });
 
 table!(

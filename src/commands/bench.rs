@@ -2,6 +2,8 @@
 //! into its parts, and (with `--stability`) the largest stable time step.
 
 use super::DEFAULT_SCENARIO;
+use super::in_situ::InSitu;
+use activenem_schemas::mesh::MeshTopology;
 use activenem_schemas::scenario::Scenario;
 use activenem_sim::simulation::bench::{StepBenchRow, bench_step, largest_stable_dt};
 use anyhow::Context;
@@ -62,7 +64,7 @@ fn ms(s: f64) -> f64 {
 fn print_row(r: &StepBenchRow, grading: f64, clustering: f64, contact: f64) {
     let p = &r.parts;
     println!(
-        "{:>2} {:>4}x{:<2} {:>4} {:>4} {:>4} {:>6} {:>6} {:>7.2} | {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>5.2} {:>6.3} | {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>5.2} {:>6.3} | {:>6.3}",
+        "{:>2} {:>4}x{:<2} {:>4} {:>4} {:>4} {:>6} {:>6} {:>7.2} | {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>5.2} {:>6.3} | {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>5.2} {:>6.3} | {:>6.3} {:>7.3}",
         r.k,
         r.n_theta,
         r.n_r,
@@ -87,6 +89,7 @@ fn print_row(r: &StepBenchRow, grading: f64, clustering: f64, contact: f64) {
         p.d_iterations,
         p.d_refactors,
         ms(r.output),
+        ms(r.probe),
     );
 }
 
@@ -100,7 +103,7 @@ pub fn bench_step_cmd(opts: &StepBenchOptions) -> anyhow::Result<ExitCode> {
         opts.steps
     );
     println!(
-        "{:>2} {:>7} {:>4} {:>4} {:>4} {:>6} {:>6} {:>7} | {:>6} {:>6} {:>6} {:>6} {:>6} {:>5} {:>6} | {:>6} {:>6} {:>6} {:>6} {:>6} {:>5} {:>6} | {:>6}",
+        "{:>2} {:>7} {:>4} {:>4} {:>4} {:>6} {:>6} {:>7} | {:>6} {:>6} {:>6} {:>6} {:>6} {:>5} {:>6} | {:>6} {:>6} {:>6} {:>6} {:>6} {:>5} {:>6} | {:>6} {:>7}",
         "k",
         "mesh",
         "grad",
@@ -123,15 +126,18 @@ pub fn bench_step_cmd(opts: &StepBenchOptions) -> anyhow::Result<ExitCode> {
         "D.sol",
         "PCG",
         "refac",
-        "output"
+        "output",
+        "defects"
     );
     for row in RESOLUTIONS {
         let s = scenario(&opts.sets, row)?;
-        let r = bench_step(&s, 20, opts.steps)?;
+        let d = &s.discretisation;
+        let mut observer = InSitu::new(MeshTopology::o_grid(d.k, d.n_theta, d.n_r));
+        let r = bench_step(&s, 20, opts.steps, Some(&mut observer))?;
         print_row(&r, row.3, row.4, row.5);
     }
     println!(
-        "grad: radial grading; clus: ray clustering toward the far side (discretisation.ray_clustering); cont: contact clustering (discretisation.contact_clustering). DOFs: Stokes unknowns (velocity, 3 rigid, pressure) + D11 + D12. S.*: Stokes geometry, assembly (element data at the quadrature points; the matrix only on steps that factor), factorization, solve (GMRES on the matrix-free operator preconditioned by an older factorization, or triangular solves after a new one); GMRES: iterations per step; refac: fraction of steps that factored (--set discretisation.solver.stokes_reuse=false factors every step, to compare); D.*: explicit right-hand side, geometry, assembly and Cholesky (only on steps that factor), solves (PCG preconditioned by an older Cholesky factorization, or triangular solves after a new one); PCG: iterations per step; refac: fraction of D solves that factored (--set discretisation.solver.d_reuse=false factors every step); output: frame through the MCAP writer amortised over the output interval."
+        "grad: radial grading; clus: ray clustering toward the far side (discretisation.ray_clustering); cont: contact clustering (discretisation.contact_clustering). DOFs: Stokes unknowns (velocity, 3 rigid, pressure) + D11 + D12. S.*: Stokes geometry, assembly (element data at the quadrature points; the matrix only on steps that factor), factorization, solve (GMRES on the matrix-free operator preconditioned by an older factorization, or triangular solves after a new one); GMRES: iterations per step; refac: fraction of steps that factored (--set discretisation.solver.stokes_reuse=false factors every step, to compare); D.*: explicit right-hand side, geometry, assembly and Cholesky (only on steps that factor), solves (PCG preconditioned by an older Cholesky factorization, or triangular solves after a new one); PCG: iterations per step; refac: fraction of D solves that factored (--set discretisation.solver.d_reuse=false factors every step); output: frame through the MCAP writer amortised over the output interval; defects: in-situ defect detection (the tracker's detector on the last state) amortised over run.defect_every steps (--set run.defect_every=N)."
     );
     if opts.stability {
         println!();

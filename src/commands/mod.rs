@@ -4,6 +4,7 @@ mod aligned;
 mod bench;
 mod check;
 mod closure;
+mod in_situ;
 mod plot;
 mod run;
 mod safety;
@@ -53,13 +54,19 @@ enum Command {
     /// with 130.
     Sim(sim::SimArgs),
     /// Find and follow the +-1/2 defects and m_o in a recording; writes the
-    /// object, defects, tracks and events tables (Parquet).
+    /// object, defects, tracks and events tables (Parquet). Links the
+    /// recording's in-situ defect observations (/defects, every
+    /// run.defect_every steps) between its frames, in step order.
     Track {
         /// The recording to read.
         recording: PathBuf,
         /// Output directory [default: the recording's folder].
         #[arg(short, long, value_name = "DIR")]
         output: Option<PathBuf>,
+        /// Track the frames alone, leaving out the in-situ observations
+        /// between them [default: off].
+        #[arg(long)]
+        frames_only: bool,
     },
     /// Label outcomes (fixed point, limit cycle, chaos) with periods and
     /// amplitudes, over one run folder or many; writes summary.parquet,
@@ -168,7 +175,11 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Run(args) => run::run(args),
         Command::Check(args) => check::check(args),
         Command::Sim(args) => sim::sim(args),
-        Command::Track { recording, output } => stages::track(&recording, output.as_deref()),
+        Command::Track {
+            recording,
+            output,
+            frames_only,
+        } => stages::track(&recording, output.as_deref(), frames_only),
         Command::Analyze {
             runs,
             output,

@@ -188,7 +188,7 @@ pub fn plot(args: PlotArgs) -> anyhow::Result<ExitCode> {
         (
             defects
                 .iter()
-                .filter(|d| d.frame == index as u64)
+                .filter(|d| d.frame == Some(index as u64))
                 .cloned()
                 .collect(),
             match m_o {
@@ -393,14 +393,19 @@ fn event_figure(
             rec.sha256
         );
     }
-    let chosen: Vec<&EventRow> = EVENT_KINDS
+    // each kind's first event with a frame before and a frame at or after it
+    let chosen: Vec<(&EventRow, u64)> = EVENT_KINDS
         .iter()
-        .filter_map(|k| events.iter().find(|e| e.kind == *k && e.frame >= 1))
+        .filter_map(|k| {
+            events
+                .iter()
+                .find_map(|e| Some((e, e.frame.filter(|&f| e.kind == *k && f >= 1)?)))
+        })
         .collect();
     if chosen.is_empty() {
         bail!("{}: no events to draw", path.display());
     }
-    let wanted: Vec<u64> = chosen.iter().flat_map(|e| [e.frame - 1, e.frame]).collect();
+    let wanted: Vec<u64> = chosen.iter().flat_map(|&(_, f)| [f - 1, f]).collect();
     let mut frames: std::collections::BTreeMap<u64, proto::Frame> = Default::default();
     for (index, frame) in rec.frames().enumerate() {
         let frame = frame?;
@@ -409,8 +414,8 @@ fn event_figure(
         }
     }
     let mut panels = Vec::new();
-    for e in &chosen {
-        let (Some(before), Some(at)) = (frames.get(&(e.frame - 1)), frames.get(&e.frame)) else {
+    for &(e, f) in &chosen {
+        let (Some(before), Some(at)) = (frames.get(&(f - 1)), frames.get(&f)) else {
             continue;
         };
         // wide enough to hold where the defect came from or went to; an
@@ -421,7 +426,7 @@ fn event_figure(
         } else {
             (narrowest_gap(topology, at), EVENT_WINDOW / 3.0)
         };
-        for (index, frame, when) in [(e.frame - 1, before, "before"), (e.frame, at, "at")] {
+        for (index, frame, when) in [(f - 1, before, "before"), (f, at, "at")] {
             let (defects, _) = marks(index as usize, frame);
             panels.push(FieldSnapshot {
                 topology,

@@ -104,7 +104,9 @@ pub fn simulate(
         None => None,
     };
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let mut writer = McapWriter::create(&partial, &sim).map_err(anyhow::Error::msg)?;
+    let mut writer = McapWriter::create(&partial, &sim)
+        .map_err(anyhow::Error::msg)?
+        .with_observer(Box::new(super::in_situ::InSitu::new(sim.topology())));
     if let (Some(rec), Some(ck)) = (resume, ck) {
         writer.replay(rec, ck.step).map_err(anyhow::Error::msg)?;
         eprintln!(

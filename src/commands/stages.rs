@@ -12,8 +12,9 @@ use anyhow::{Context, bail};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-/// Tracks `recording` into `out` (default: its folder); prints the summary.
-pub fn track(recording: &Path, out: Option<&Path>) -> anyhow::Result<ExitCode> {
+/// Tracks `recording` into `out` (default: its folder), with its in-situ
+/// observations unless `frames_only`; prints the summary.
+pub fn track(recording: &Path, out: Option<&Path>, frames_only: bool) -> anyhow::Result<ExitCode> {
     let dir = out.map_or_else(
         || {
             recording
@@ -24,7 +25,11 @@ pub fn track(recording: &Path, out: Option<&Path>) -> anyhow::Result<ExitCode> {
     );
     let _lock = FolderLock::take(&dir)?;
     let stop = interrupt_flag();
-    match track_recording_until(recording, &dir, &TrackParams::default(), &stop) {
+    let params = TrackParams {
+        in_situ: !frames_only,
+        ..TrackParams::default()
+    };
+    match track_recording_until(recording, &dir, &params, &stop) {
         Ok(summary) => {
             println!("{summary}");
             Ok(ExitCode::SUCCESS)

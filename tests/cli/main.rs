@@ -1,6 +1,7 @@
 //! The `activenem` binary run as a user would: exit codes, messages that
 //! name the offending key, the run folder and what it contains.
 
+mod in_situ;
 mod safety;
 mod sweep;
 
@@ -512,6 +513,20 @@ fn sim_stops_on_sigterm_with_a_checkpoint_and_resumes_bit_for_bit() {
     assert_eq!(
         a.objects, b.objects,
         "object states of the resumed run differ"
+    );
+    // the in-situ defect observations too (encoded: a -1/2's orientation
+    // is NaN)
+    let enc = |r: &Recording| -> Vec<Vec<u8>> {
+        r.observations
+            .iter()
+            .map(prost::Message::encode_to_vec)
+            .collect()
+    };
+    assert!(!a.observations.is_empty());
+    assert_eq!(
+        enc(&a),
+        enc(&b),
+        "in-situ observations of the resumed run differ"
     );
 }
 

@@ -30,6 +30,16 @@ pub enum TrackError {
         /// What is wrong.
         source: FrameError,
     },
+    /// An in-situ defect observation (`/defects`) out of time order.
+    #[error("{path}: in-situ defect observation {index} (/defects): {source}")]
+    Observation {
+        /// The recording.
+        path: PathBuf,
+        /// Its index among the recording's observations.
+        index: usize,
+        /// What is wrong.
+        source: FrameError,
+    },
     /// Stopped by Ctrl-C or SIGTERM before the tables were written.
     #[error("{path}: interrupted at frame {index}; no table was written or replaced")]
     Interrupted {

@@ -363,7 +363,7 @@ impl Classifier {
                 .map(|&i| (true, births[i]))
                 .chain(lone_deaths.iter().map(|&i| (false, deaths[i])))
                 .collect();
-            let reach = (params.max_speed * interval.abs()).max(params.boundary_distance);
+            let reach = params.reach(interval);
             let best = least_motion(&items, dh_o, dh_wall, reach, params.boundary_distance);
             emit(&items, &best, (dh_o, dh_wall), reach, first, out);
             self.lone = lone_deaths;

@@ -10,6 +10,8 @@
 //!   and the charge identity `sum of cells = m_wall - m_o`;
 //! * [`cores`]: defect cores by Newton's method in the element interpolant,
 //!   lam1 there and the orientation of `+1/2` defects;
+//! * [`observe`]: the defects of one field as a `/defects` message (the
+//!   simulation records them while it runs; `track` makes them from frames);
 //! * [`assign`], [`link`]: gated minimum-distance assignment into tracks;
 //! * [`events`]: classification of births and deaths, with charge balance;
 //! * [`pipeline`]: the tables; [`bench`]: the frame rate; [`synth`]:
@@ -25,12 +27,14 @@ pub mod error;
 pub mod events;
 pub mod geometry;
 pub mod link;
+pub mod observe;
 pub mod params;
 pub mod pipeline;
 pub mod synth;
 
 pub use detect::{Charges, Defect, FrameAnalyzer, FrameDefects, FrameError};
 pub use error::TrackError;
+pub use observe::DefectObserver;
 pub use params::TrackParams;
 pub use pipeline::{
     FrameTracker, TrackOutput, TrackSummary, track_frames, track_frames_until, track_recording,

@@ -2,7 +2,7 @@
 //!
 //! Between consecutive frames, defects of each charge are matched to the live
 //! tracks of that charge by a minimum-total-distance assignment
-//! ([`crate::assign`]), gated by `max_speed * dt`. Unmatched defects are
+//! ([`crate::assign`]), gated by [`TrackParams::reach`] of the interval. Unmatched defects are
 //! births, unmatched tracks deaths; [`crate::events`] classifies them. Track
 //! ids count from 0 in order of birth (defects of one frame in element and
 //! sub-cell order), so the output is deterministic.
@@ -33,29 +33,33 @@ pub struct Track {
     pub id: usize,
     /// Charge in half-units.
     pub half_charge: i32,
-    /// First frame.
+    /// First observation (the index given to [`Tracker::push`]).
     pub birth_frame: u64,
     /// Its time.
     pub birth_t: f64,
     /// How it was born (`None`: present in the first frame).
     pub birth_kind: Option<EventKind>,
-    /// Last frame, once dead.
+    /// Last observation it is seen in, once dead.
     pub death_frame: Option<u64>,
     /// Its time.
     pub death_t: Option<f64>,
     /// How it died.
     pub death_kind: Option<EventKind>,
-    /// Frames in which it was seen.
+    /// Observations in which it was seen.
     pub n_frames: u64,
 }
 
-/// An event with its frame.
+/// An event with the observation where it is first seen.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrameEvent {
-    /// The frame where the event is first seen.
+    /// The index (as given to [`Tracker::push`]) of the observation where
+    /// the event is first seen.
     pub frame: u64,
     /// Its time.
     pub t: f64,
+    /// The time of the observation before it: the event happened in
+    /// `(t_before, t]`.
+    pub t_before: f64,
     /// The event.
     pub event: Event,
 }
@@ -150,7 +154,7 @@ impl Tracker {
         self.matched.resize(self.live.len(), false);
         let prev = self.prev;
         if let Some((_, t_prev, _, _)) = prev {
-            let gate = self.params.max_speed * (t - t_prev).abs();
+            let gate = self.params.reach(t - t_prev);
             for q in [1, -1] {
                 self.rows.clear();
                 self.rows
@@ -231,6 +235,7 @@ impl Tracker {
                 self.events.push(FrameEvent {
                     frame,
                     t,
+                    t_before: t_prev,
                     event: *e,
                 });
             }

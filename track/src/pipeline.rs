@@ -2,10 +2,10 @@
 //! `events`.
 
 use crate::TrackParams;
-use crate::detect::{FrameAnalyzer, FrameError};
+use crate::detect::FrameError;
 use crate::error::TrackError;
-use crate::geometry::distance_to_loop;
 use crate::link::{Observation, Tracker};
+use crate::observe::DefectObserver;
 use activenem_schemas::mesh::MeshTopology;
 use activenem_schemas::proto;
 use activenem_schemas::recording::Recording;
@@ -22,7 +22,7 @@ pub struct TrackOutput {
     /// One row per frame (`u_x`, `u_y`, `omega` are NaN until
     /// [`fill_object_motion`] sets them).
     pub objects: Vec<ObjectRow>,
-    /// One row per defect per frame.
+    /// One row per defect per observation (frames and in-situ ones).
     pub defects: Vec<DefectRow>,
     /// One row per track.
     pub tracks: Vec<TrackRow>,
@@ -32,42 +32,64 @@ pub struct TrackOutput {
     pub identity_failures: Vec<u64>,
     /// Frames with sub-cells of a charge other than `+-1/2`.
     pub other_charge_frames: Vec<u64>,
+    /// Steps of in-situ observations between frames where the identity
+    /// failed or a charge other than `+-1/2` was found.
+    pub observation_failures: Vec<u64>,
     /// Cores placed at the sub-cell centre because Newton did not converge.
     pub unrefined_cores: usize,
+    /// In-situ observations linked between frames.
+    pub n_in_situ: usize,
 }
 
-/// Detection, cores and linking, one frame at a time, with every buffer
-/// reused from frame to frame.
+/// Detection, cores and linking, one observation at a time (frames, and
+/// the in-situ observations of `/defects` between them, in step order),
+/// with every buffer reused from one to the next.
 #[derive(Debug, Clone)]
 pub struct FrameTracker {
-    analyzer: FrameAnalyzer,
+    observer: DefectObserver,
     tracker: Tracker,
     obs: Vec<Observation>,
     out: TrackOutput,
     first_defect_row: usize,
-    /// The last frame's time (-inf before the first): frames must come in
-    /// increasing time.
+    /// The last observation's time (-inf before the first): observations
+    /// must come in increasing time.
     last_t: f64,
+    /// Observations linked so far (the tracker's index).
+    linked: u64,
+    /// The frame of each event so far (None: no frame since it).
+    event_frames: Vec<Option<u64>>,
+    /// The first and last frame each track is seen in.
+    track_frames: Vec<(Option<u64>, Option<u64>)>,
 }
 
 impl FrameTracker {
     /// A tracker for frames on `topology`.
     pub fn new(topology: MeshTopology, params: &TrackParams) -> Self {
-        let mut analyzer = FrameAnalyzer::new(topology);
-        analyzer.set_core_tolerance(params.core_tolerance);
         Self {
-            analyzer,
+            observer: DefectObserver::new(topology, params.core_tolerance),
             tracker: Tracker::new(params.clone()),
             obs: Vec::new(),
             out: TrackOutput::default(),
             first_defect_row: 0,
             last_t: f64::NEG_INFINITY,
+            linked: 0,
+            event_frames: Vec::new(),
+            track_frames: Vec::new(),
         }
     }
 
     /// Adds a recorded frame as frame number `index`.
     pub fn push_frame(&mut self, index: u64, f: &proto::Frame) -> Result<(), FrameError> {
-        self.push(index, f.t, (f.x_o, f.y_o), &f.x, &f.y, &f.d11, &f.d12)?;
+        self.push(
+            index,
+            f.t,
+            f.step,
+            (f.x_o, f.y_o),
+            &f.x,
+            &f.y,
+            &f.d11,
+            &f.d12,
+        )?;
         // the largest fluid speed, when the velocity was recorded
         let u_max = if f.u_x.is_empty() || f.u_x.len() != f.u_y.len() {
             f64::NAN
@@ -84,66 +106,35 @@ impl FrameTracker {
         Ok(())
     }
 
-    /// Adds frame `index` at time `t` with object centre `x_o`, node
-    /// coordinates `x`, `y` and `D11`, `D12` at the nodes.
+    /// Adds frame `index` at time `t`, solver step `step`, with object
+    /// centre `x_o`, node coordinates `x`, `y` and `D11`, `D12` at the
+    /// nodes.
     #[allow(clippy::too_many_arguments)]
     pub fn push(
         &mut self,
         index: u64,
         t: f64,
+        step: u64,
         x_o: (f64, f64),
         x: &[f64],
         y: &[f64],
         d11: &[f64],
         d12: &[f64],
     ) -> Result<(), FrameError> {
-        if t.is_nan() || t <= self.last_t {
-            return Err(FrameError::TimeNotIncreasing {
-                t,
-                previous: self.last_t,
-            });
-        }
-        self.analyzer.analyze(x, y, d11, d12)?;
-        self.last_t = t;
-        let found = self.analyzer.result();
-        let topo = self.analyzer.topology();
-        let ch = found.charges;
-        if !ch.identity_holds() {
+        self.check_time(t)?;
+        // the observer and the linker are separate fields: the observation
+        // is borrowed while it is linked
+        let Self { observer, .. } = self;
+        let o = observer.observe(t, step, x_o, x, y, d11, d12)?;
+        let o = o.clone();
+        let ch_ok = o.identity_holds;
+        if !ch_ok {
             self.out.identity_failures.push(index);
         }
-        if ch.n_other > 0 {
+        if o.n_other > 0 {
             self.out.other_charge_frames.push(index);
         }
-        self.obs.clear();
-        for d in &found.defects {
-            if !d.core.refined {
-                self.out.unrefined_cores += 1;
-            }
-            self.obs.push(Observation {
-                half_charge: d.half_charge,
-                x: d.core.x,
-                y: d.core.y,
-                d_object: distance_to_loop(d.core.x, d.core.y, &topo.object_loop, x, y),
-                d_wall: distance_to_loop(d.core.x, d.core.y, &topo.wall_loop, x, y),
-            });
-        }
-        let ids = self
-            .tracker
-            .push(index, t, &self.obs, ch.half_o, ch.half_wall);
-        self.first_defect_row = self.out.defects.len();
-        for (d, &id) in found.defects.iter().zip(ids) {
-            self.out.defects.push(DefectRow {
-                frame: index,
-                t,
-                track_id: id as i64,
-                charge: d.charge(),
-                x: d.core.x,
-                y: d.core.y,
-                lam1: d.core.lam1,
-                orientation: d.orientation(),
-                core_converged: d.core.refined,
-            });
-        }
+        self.link(Some(index), &o);
         self.out.objects.push(ObjectRow {
             frame: index,
             t,
@@ -153,19 +144,96 @@ impl FrameTracker {
             u_x: f64::NAN,
             u_y: f64::NAN,
             omega: f64::NAN,
-            m_o: ch.m_o(),
-            m_wall: ch.m_wall(),
-            lam1_max: found.lam1_max,
-            lam1_min: found.lam1_min,
+            m_o: 0.5 * f64::from(o.half_o),
+            m_wall: 0.5 * f64::from(o.half_wall),
+            lam1_max: o.lam1_max,
+            lam1_min: o.lam1_min,
             u_max: f64::NAN,
-            n_plus: ch.n_plus,
-            n_minus: ch.n_minus,
-            n_other: ch.n_other,
+            n_plus: o.n_plus,
+            n_minus: o.n_minus,
+            n_other: o.n_other,
         });
         Ok(())
     }
 
-    /// The defect rows of the last frame pushed.
+    /// Adds an in-situ observation (a `/defects` message) between frames.
+    pub fn push_observation(&mut self, o: &proto::DefectObservation) -> Result<(), FrameError> {
+        self.check_time(o.t)?;
+        if !o.identity_holds || o.n_other > 0 {
+            self.out.observation_failures.push(o.step);
+        }
+        self.out.n_in_situ += 1;
+        self.link(None, o);
+        Ok(())
+    }
+
+    fn check_time(&mut self, t: f64) -> Result<(), FrameError> {
+        if t.is_nan() || t <= self.last_t {
+            return Err(FrameError::TimeNotIncreasing {
+                t,
+                previous: self.last_t,
+            });
+        }
+        self.last_t = t;
+        Ok(())
+    }
+
+    /// Links one observation, at frame `frame` or between frames.
+    fn link(&mut self, frame: Option<u64>, o: &proto::DefectObservation) {
+        self.obs.clear();
+        for d in &o.defects {
+            if !d.converged {
+                self.out.unrefined_cores += 1;
+            }
+            self.obs.push(Observation {
+                half_charge: d.half_charge,
+                x: d.x,
+                y: d.y,
+                d_object: d.d_object,
+                d_wall: d.d_wall,
+            });
+        }
+        let ids = self
+            .tracker
+            .push(self.linked, o.t, &self.obs, o.half_o, o.half_wall);
+        self.linked += 1;
+        self.first_defect_row = self.out.defects.len();
+        let step = Some(o.step);
+        for (d, &id) in o.defects.iter().zip(ids) {
+            self.out.defects.push(DefectRow {
+                frame,
+                t: o.t,
+                track_id: id as i64,
+                charge: 0.5 * f64::from(d.half_charge),
+                x: d.x,
+                y: d.y,
+                lam1: d.lam1,
+                orientation: (d.half_charge == 1).then_some(d.orientation),
+                core_converged: d.converged,
+                step,
+            });
+            if self.track_frames.len() <= id {
+                self.track_frames.resize(id + 1, (None, None));
+            }
+            if let Some(f) = frame {
+                let tf = &mut self.track_frames[id];
+                tf.0 = tf.0.or(Some(f));
+                tf.1 = Some(f);
+            }
+        }
+        let n_events = self.tracker.events().len();
+        self.event_frames.resize(n_events, None);
+        if let Some(f) = frame {
+            for e in self.event_frames.iter_mut().rev() {
+                if e.is_some() {
+                    break;
+                }
+                *e = Some(f);
+            }
+        }
+    }
+
+    /// The defect rows of the last observation pushed.
     pub fn last_defects(&self) -> &[DefectRow] {
         &self.out.defects[self.first_defect_row..]
     }
@@ -173,34 +241,39 @@ impl FrameTracker {
     /// The rows so far, with tracks and events.
     pub fn finish(mut self) -> TrackOutput {
         let kind = |k: Option<crate::events::EventKind>| k.map(|k| k.name().to_string());
+        let frames = &self.track_frames;
         self.out.tracks = self
             .tracker
             .tracks()
             .iter()
-            .map(|tr| TrackRow {
-                id: tr.id as i64,
-                charge: 0.5 * tr.half_charge as f64,
-                birth_t: tr.birth_t,
-                birth_frame: tr.birth_frame,
-                birth_kind: kind(tr.birth_kind).unwrap_or_else(|| "initial".into()),
-                death_t: tr.death_t,
-                death_frame: tr.death_frame,
-                death_kind: if tr.death_frame.is_some() {
-                    Some(kind(tr.death_kind).unwrap_or_else(|| "unbalanced".into()))
-                } else {
-                    None
-                },
+            .map(|tr| {
+                let (first, last) = frames.get(tr.id).copied().unwrap_or((None, None));
+                TrackRow {
+                    id: tr.id as i64,
+                    charge: 0.5 * tr.half_charge as f64,
+                    birth_t: tr.birth_t,
+                    birth_frame: first,
+                    birth_kind: kind(tr.birth_kind).unwrap_or_else(|| "initial".into()),
+                    death_t: tr.death_t,
+                    death_frame: tr.death_frame.and(last),
+                    death_kind: if tr.death_frame.is_some() {
+                        Some(kind(tr.death_kind).unwrap_or_else(|| "unbalanced".into()))
+                    } else {
+                        None
+                    },
+                }
             })
             .collect();
         self.out.events = self
             .tracker
             .events()
             .iter()
-            .map(|fe| {
+            .zip(&self.event_frames)
+            .map(|(fe, &frame)| {
                 let e = &fe.event;
                 EventRow {
                     t: fe.t,
-                    frame: fe.frame,
+                    frame,
                     kind: e.kind.name().into(),
                     place: e.place.name().into(),
                     track_a: e.track_a.map(|i| i as i64),
@@ -212,6 +285,7 @@ impl FrameTracker {
                     balanced: e.balanced,
                     travel: Some(e.travel).filter(|v| v.is_finite()),
                     why: e.why.map(|w| w.describe()),
+                    t_before: Some(fe.t_before),
                 }
             })
             .collect();
@@ -265,6 +339,8 @@ pub fn fill_object_motion(rows: &mut [ObjectRow], objects: &[proto::ObjectState]
 pub struct TrackSummary {
     /// Frames read.
     pub n_frames: usize,
+    /// In-situ observations (`/defects`) linked between frames.
+    pub n_in_situ: usize,
     /// Defect rows written.
     pub n_defects: usize,
     /// Tracks written.
@@ -302,6 +378,14 @@ pub fn track_frames_until(
         path: rec.path.clone(),
     })?;
     let mut ft = FrameTracker::new(topology, params);
+    let observations = in_situ_observations(rec, params)?;
+    let mut next = 0;
+    let mut last_step = None;
+    let in_situ_error = |index: usize, source| TrackError::Observation {
+        path: rec.path.clone(),
+        index,
+        source,
+    };
     for (index, frame) in rec.frames().enumerate() {
         if stop.load(Ordering::Relaxed) {
             return Err(TrackError::Interrupted {
@@ -310,16 +394,55 @@ pub fn track_frames_until(
             });
         }
         let frame = frame?;
+        // the in-situ observations before this frame, then the frame (the
+        // observation at its step is the frame's own analysis: skipped)
+        while let Some(o) = observations.get(next).filter(|o| o.step <= frame.step) {
+            if o.step < frame.step {
+                ft.push_observation(o).map_err(|e| in_situ_error(next, e))?;
+            }
+            next += 1;
+        }
         ft.push_frame(index as u64, &frame)
             .map_err(|source| TrackError::Frame {
                 path: rec.path.clone(),
                 index,
                 source,
             })?;
+        last_step = Some(frame.step);
+    }
+    for (i, o) in observations.iter().enumerate().skip(next) {
+        if last_step.is_none_or(|s| o.step > s) {
+            ft.push_observation(o).map_err(|e| in_situ_error(i, e))?;
+        }
     }
     let mut out = ft.finish();
     fill_object_motion(&mut out.objects, &rec.objects);
     Ok(out)
+}
+
+/// The recording's in-situ observations that `params` asks to link: none
+/// when `params.in_situ` is off, and an error when they were made with
+/// another core tolerance than `params.core_tolerance` (their cores would
+/// not be the frames'; `--frames-only` tracks the frames alone).
+fn in_situ_observations<'r>(
+    rec: &'r Recording,
+    params: &TrackParams,
+) -> Result<&'r [proto::DefectObservation], TrackError> {
+    if !params.in_situ {
+        return Ok(&[]);
+    }
+    let obs = rec.observations.as_slice();
+    if let Some(o) = obs
+        .iter()
+        .find(|o| o.core_tolerance.to_bits() != params.core_tolerance.to_bits())
+    {
+        return Err(TrackError::Params(format!(
+            "core_tolerance = {:e}, but the recording's in-situ defect observations (/defects) \
+             were made with {:e} (step {}): track the frames alone (--frames-only) or use {:e}",
+            params.core_tolerance, o.core_tolerance, o.step, o.core_tolerance
+        )));
+    }
+    Ok(obs)
 }
 
 /// Reads the recording at `path`, tracks its defects and writes the tables
@@ -355,6 +478,8 @@ pub fn track_recording_until(
     meta.extra.push(("writer".into(), "activenem-track".into()));
     meta.extra
         .push(("source_path".into(), path.display().to_string()));
+    meta.extra
+        .push(("in_situ_observations".into(), out.n_in_situ.to_string()));
     let tables = vec![
         table_path::<ObjectRow>(out_dir),
         table_path::<DefectRow>(out_dir),
@@ -383,6 +508,14 @@ pub fn track_recording_until(
             out.identity_failures[0]
         ));
     }
+    if !out.observation_failures.is_empty() {
+        warnings.push(format!(
+            "the charge identity fails, or a charge other than +-1/2 is found, at {} in-situ \
+             observations (first: step {})",
+            out.observation_failures.len(),
+            out.observation_failures[0]
+        ));
+    }
     if !out.other_charge_frames.is_empty() {
         warnings.push(format!(
             "charges other than +-1/2 on {} frames (first: {})",
@@ -396,6 +529,7 @@ pub fn track_recording_until(
     }
     Ok(TrackSummary {
         n_frames: out.objects.len(),
+        n_in_situ: out.n_in_situ,
         n_defects: out.defects.len(),
         n_tracks: out.tracks.len(),
         n_events: out.events.len(),
@@ -412,8 +546,17 @@ impl std::fmt::Display for TrackSummary {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "tracked {} frames: {} defect observations in {} tracks, {} events ({} unbalanced)",
-            self.n_frames, self.n_defects, self.n_tracks, self.n_events, self.n_unbalanced
+            "tracked {} frames{}: {} defect observations in {} tracks, {} events ({} unbalanced)",
+            self.n_frames,
+            if self.n_in_situ > 0 {
+                format!(" and {} in-situ observations between them", self.n_in_situ)
+            } else {
+                String::new()
+            },
+            self.n_defects,
+            self.n_tracks,
+            self.n_events,
+            self.n_unbalanced
         )?;
         if !self.identity_failures.is_empty() {
             write!(

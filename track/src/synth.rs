@@ -160,6 +160,18 @@ pub fn write_recording(
     frames: &[proto::Frame],
     objects: &[proto::ObjectState],
 ) -> Result<(), activenem_schemas::recording::RecordingError> {
+    write_recording_observed(path, scenario_toml, topology, frames, objects, &[])
+}
+
+/// [`write_recording`] with in-situ defect observations on `/defects`.
+pub fn write_recording_observed(
+    path: &std::path::Path,
+    scenario_toml: &str,
+    topology: &MeshTopology,
+    frames: &[proto::Frame],
+    objects: &[proto::ObjectState],
+    observations: &[proto::DefectObservation],
+) -> Result<(), activenem_schemas::recording::RecordingError> {
     let mut w = activenem_schemas::recording::RecordingWriter::create(
         path,
         &proto::RunConfig {
@@ -176,6 +188,9 @@ pub fn write_recording(
     }
     for o in objects {
         w.write_object(o)?;
+    }
+    for o in observations {
+        w.write_defects(o)?;
     }
     w.finish()
 }

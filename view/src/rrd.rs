@@ -296,10 +296,14 @@ pub fn replay(run: &Run, sink: &Sink, opts: &ViewOptions) -> Result<ReplaySummar
 }
 
 /// Points of `defects`/`events` rows grouped by frame.
-fn by_frame<T>(rows: &[T], frame: impl Fn(&T) -> u64) -> HashMap<u64, Vec<&T>> {
+/// Rows without a frame (in-situ observations between frames, events after
+/// the last frame) are left out: the replay steps through frames.
+fn by_frame<T>(rows: &[T], frame: impl Fn(&T) -> Option<u64>) -> HashMap<u64, Vec<&T>> {
     let mut m: HashMap<u64, Vec<&T>> = HashMap::new();
     for r in rows {
-        m.entry(frame(r)).or_default().push(r);
+        if let Some(f) = frame(r) {
+            m.entry(f).or_default().push(r);
+        }
     }
     m
 }

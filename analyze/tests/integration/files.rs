@@ -80,7 +80,7 @@ fn write_run(dir: &Path, s: &RunSeries, event_times: &[f64], config: &str, hash:
         .enumerate()
         .map(|(i, &t)| EventRow {
             t,
-            frame: t as u64,
+            frame: Some(t as u64),
             kind: kinds[i % 4].0.into(),
             place: kinds[i % 4].1.into(),
             track_a: Some(i as i64),
@@ -92,6 +92,7 @@ fn write_run(dir: &Path, s: &RunSeries, event_times: &[f64], config: &str, hash:
             balanced: true,
             travel: Some(0.1),
             why: None,
+            t_before: Some(t - 1.0),
         })
         .collect();
     write_table(&dir.join("events.parquet"), &events, &meta).unwrap();
@@ -100,7 +101,7 @@ fn write_run(dir: &Path, s: &RunSeries, event_times: &[f64], config: &str, hash:
             id: i as i64,
             charge: if i % 2 == 0 { 0.5 } else { -0.5 },
             birth_t: event_times[i],
-            birth_frame: event_times[i] as u64,
+            birth_frame: Some(event_times[i] as u64),
             birth_kind: "pair_formation".into(),
             death_t: None,
             death_frame: None,
@@ -120,6 +121,7 @@ fn write_run(dir: &Path, s: &RunSeries, event_times: &[f64], config: &str, hash:
             lam1: 0.5,
             orientation: None,
             core_converged: true,
+            step: None,
         })
         .collect();
     write_table(&dir.join("defects.parquet"), &defects, &meta).unwrap();

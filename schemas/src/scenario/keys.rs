@@ -76,6 +76,7 @@ const SECTIONS: &[(&str, &[&str])] = &[
             "output_interval",
             "checkpoint_interval",
             "object_every",
+            "defect_every",
             "stop",
         ],
     ),

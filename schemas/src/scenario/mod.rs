@@ -578,6 +578,10 @@ impl Default for Stop {
     }
 }
 
+/// The default `run.defect_every`: defects found every 5 steps (the cost
+/// per step is in docs/performance.md, "In-situ defect tracking").
+pub const DEFAULT_DEFECT_EVERY: u32 = 5;
+
 /// `[run]`: how long and how often.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -590,6 +594,11 @@ pub struct RunControl {
     pub checkpoint_interval: f64,
     /// Record the object state every this many steps.
     pub object_every: u32,
+    /// Find the defects in the field every this many steps while the run
+    /// is going and record them on `/defects` (0: never; then `track`
+    /// works from the frames alone; frames between observations are
+    /// analysed by `track` and linked in order with them).
+    pub defect_every: u32,
     /// Early stop criteria.
     pub stop: Stop,
 }
@@ -601,6 +610,7 @@ impl Default for RunControl {
             output_interval: 1.0,
             checkpoint_interval: 50.0,
             object_every: 1,
+            defect_every: DEFAULT_DEFECT_EVERY,
             stop: Stop::default(),
         }
     }

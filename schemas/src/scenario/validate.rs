@@ -415,6 +415,7 @@ impl Scenario {
                 ));
             }
         }
+        int_check("run.defect_every", r.defect_every, 0, 1_000_000)?;
         let steps = r.t_end / d.dt;
         if steps > MAX_STEPS {
             return Err(out_of_range(

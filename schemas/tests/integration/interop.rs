@@ -95,7 +95,7 @@ fn python_mcap_and_pyarrow_read_what_we_write() {
         &defects_path,
         &[
             DefectRow {
-                frame: 0,
+                frame: Some(0),
                 t: 0.0,
                 track_id: 1,
                 charge: 0.5,
@@ -104,9 +104,10 @@ fn python_mcap_and_pyarrow_read_what_we_write() {
                 lam1: 0.45,
                 orientation: Some(0.7),
                 core_converged: true,
+                step: Some(0),
             },
             DefectRow {
-                frame: 0,
+                frame: Some(0),
                 t: 0.0,
                 track_id: 2,
                 charge: -0.5,
@@ -115,6 +116,7 @@ fn python_mcap_and_pyarrow_read_what_we_write() {
                 lam1: 0.46,
                 orientation: None,
                 core_converged: false,
+                step: Some(0),
             },
         ],
         &meta,

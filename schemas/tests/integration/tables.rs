@@ -56,7 +56,7 @@ fn object_rows_round_trip() {
 fn defect_track_event_and_summary_rows_round_trip() {
     round_trip(vec![
         DefectRow {
-            frame: 3,
+            frame: Some(3),
             t: 1.5,
             track_id: 7,
             charge: 0.5,
@@ -65,9 +65,10 @@ fn defect_track_event_and_summary_rows_round_trip() {
             lam1: 0.49,
             orientation: Some(1.25),
             core_converged: true,
+            step: Some(30),
         },
         DefectRow {
-            frame: 3,
+            frame: None,
             t: 1.5,
             track_id: 8,
             charge: -0.5,
@@ -76,6 +77,7 @@ fn defect_track_event_and_summary_rows_round_trip() {
             lam1: 0.48,
             orientation: None,
             core_converged: false,
+            step: None,
         },
     ]);
     round_trip(vec![
@@ -83,7 +85,7 @@ fn defect_track_event_and_summary_rows_round_trip() {
             id: 7,
             charge: 0.5,
             birth_t: 1.5,
-            birth_frame: 3,
+            birth_frame: Some(3),
             birth_kind: "pair_formation".into(),
             death_t: None,
             death_frame: None,
@@ -93,7 +95,7 @@ fn defect_track_event_and_summary_rows_round_trip() {
             id: 8,
             charge: -0.5,
             birth_t: 1.5,
-            birth_frame: 3,
+            birth_frame: None,
             birth_kind: "pair_formation".into(),
             death_t: Some(9.0),
             death_frame: Some(18),
@@ -103,7 +105,7 @@ fn defect_track_event_and_summary_rows_round_trip() {
     round_trip(vec![
         EventRow {
             t: 1.5,
-            frame: 3,
+            frame: Some(3),
             kind: "pair_formation".into(),
             place: "bulk".into(),
             track_a: Some(7),
@@ -115,10 +117,11 @@ fn defect_track_event_and_summary_rows_round_trip() {
             balanced: true,
             travel: Some(0.31),
             why: None,
+            t_before: Some(1.0),
         },
         EventRow {
             t: 9.0,
-            frame: 18,
+            frame: None,
             kind: "wall_absorption".into(),
             place: "wall".into(),
             track_a: Some(8),
@@ -130,6 +133,7 @@ fn defect_track_event_and_summary_rows_round_trip() {
             balanced: false,
             travel: None,
             why: Some("m_wall changed by -0.5 more than its events explain".into()),
+            t_before: None,
         },
     ]);
     round_trip(vec![SummaryRow {
@@ -166,7 +170,7 @@ fn wrong_corrupt_and_missing_tables_give_clear_errors() {
     write_table(
         &path,
         &[DefectRow {
-            frame: 0,
+            frame: Some(0),
             t: 0.0,
             track_id: 0,
             charge: 0.5,
@@ -175,6 +179,7 @@ fn wrong_corrupt_and_missing_tables_give_clear_errors() {
             lam1: 0.4,
             orientation: None,
             core_converged: true,
+            step: Some(0),
         }],
         &meta(),
     )

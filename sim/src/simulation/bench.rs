@@ -5,9 +5,11 @@
 //! steps (the first ones pay the symbolic analyses), then times `steps`
 //! steps. The output cost is that of building a frame, object and
 //! diagnostics message and writing them through the real MCAP writer (into
-//! a temporary file), amortised over the scenario's output interval.
+//! a temporary file), amortised over the scenario's output interval; that
+//! of in-situ defect detection is the observer's time on the last state,
+//! amortised over `run.defect_every`.
 
-use super::{McapWriter, SimError, Simulation, Writer, params_at};
+use super::{McapWriter, Observer, Probe, SimError, Simulation, Writer, params_at};
 use crate::step::{StepError, StepTimings};
 use activenem_schemas::proto;
 use activenem_schemas::scenario::Scenario;
@@ -38,17 +40,27 @@ pub struct StepBenchRow {
     /// Wall seconds per step measured around the whole loop (parts +
     /// bookkeeping), without output.
     pub wall: f64,
+    /// In-situ defect detection seconds per step (the observer's time
+    /// amortised over `run.defect_every`; 0 without an observer or with
+    /// `run.defect_every = 0`).
+    pub probe: f64,
 }
 
 impl StepBenchRow {
-    /// Per-step wall seconds including output.
+    /// Per-step wall seconds including output and in-situ detection.
     pub fn per_step(&self) -> f64 {
-        self.wall + self.output
+        self.wall + self.output + self.probe
     }
 }
 
-/// Times `steps` steps of `scenario` after `warmup` untimed ones.
-pub fn bench_step(scenario: &Scenario, warmup: u64, steps: u64) -> Result<StepBenchRow, SimError> {
+/// Times `steps` steps of `scenario` after `warmup` untimed ones, and
+/// `observer` (if any) on the state reached.
+pub fn bench_step(
+    scenario: &Scenario,
+    warmup: u64,
+    steps: u64,
+    observer: Option<&mut dyn Observer>,
+) -> Result<StepBenchRow, SimError> {
     let mut sim = Simulation::new(scenario.clone())?;
     let dt = sim.stepper.dt();
     let advance = |sim: &mut Simulation| -> Result<(), SimError> {
@@ -100,7 +112,32 @@ pub fn bench_step(scenario: &Scenario, warmup: u64, steps: u64) -> Result<StepBe
     writer.finish().map_err(SimError::Write)?;
     let per_frame = start.elapsed().as_secs_f64() / reps as f64;
     let _ = std::fs::remove_file(&path);
-    let output = per_frame / super::Schedule::of(&sim.scenario).frame_every as f64;
+    let schedule = super::Schedule::of(&sim.scenario);
+    let output = per_frame / schedule.frame_every as f64;
+    let probe = match observer {
+        Some(obs) if schedule.probe_every > 0 => {
+            let n = sim.stepper.n_nodes();
+            let (x, y) = sim.stepper.stokes.node_positions();
+            let st = &sim.stepper.state;
+            let p = Probe {
+                t: st.t,
+                step: st.step,
+                x_o: [st.x_o[0], st.x_o[1]],
+                x,
+                y,
+                d11: &st.d[..n],
+                d12: &st.d[n..2 * n],
+            };
+            obs.observe(&p).map_err(SimError::Write)?;
+            let reps = 50;
+            let start = Instant::now();
+            for _ in 0..reps {
+                obs.observe(&p).map_err(SimError::Write)?;
+            }
+            start.elapsed().as_secs_f64() / reps as f64 / schedule.probe_every as f64
+        }
+        _ => 0.0,
+    };
 
     let n = sim.stepper.n_nodes();
     let stokes_dofs = sim.stepper.stokes.n_dofs();
@@ -116,6 +153,7 @@ pub fn bench_step(scenario: &Scenario, warmup: u64, steps: u64) -> Result<StepBe
         parts,
         output,
         wall,
+        probe,
     })
 }
 

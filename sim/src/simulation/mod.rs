@@ -14,7 +14,9 @@ mod start;
 mod writers;
 
 pub use start::recorded_start;
-pub use writers::{McapWriter, MemoryWriter, Recorded, Schedule, Writer, run_config};
+pub use writers::{
+    McapWriter, MemoryWriter, Observer, Probe, Recorded, Schedule, Writer, run_config,
+};
 
 use crate::geometry::Vec2;
 use crate::mesh::Mesh;
@@ -22,6 +24,7 @@ use crate::nematic::{InitialField, RecordedD, initial_d, transfer_d};
 use crate::step::checkpoint::Checkpointed;
 use crate::step::{FlowOutput, SolverParams, StepError, StepParams, Stepper};
 use crate::stokes::RigidDof;
+use activenem_schemas::mesh::MeshTopology;
 use activenem_schemas::proto;
 use activenem_schemas::scenario::{Dof, Field, InitialState, Scenario};
 use std::sync::Arc;
@@ -223,6 +226,13 @@ impl Simulation {
             writers: Vec::new(),
             interrupt: Arc::new(AtomicBool::new(false)),
         })
+    }
+
+    /// The topology of the run's mesh, as recorded on `/mesh/topology`
+    /// (the numbering of `activenem_ground::ogrid`).
+    pub fn topology(&self) -> MeshTopology {
+        let m = self.stepper.mesh();
+        MeshTopology::o_grid(m.k as u32, m.n_theta as u32, m.n_r as u32)
     }
 
     /// Adds a writer; it receives the records its [`Writer::schedule`]
@@ -427,6 +437,26 @@ impl Simulation {
                 last_frame_step = step;
                 self.each_due(frames, |w| w.frame(&frame))?;
                 self.each_due(frames, |w| w.diagnostics(&diag))?;
+            }
+            let probes = |s: &Schedule| s.probe_due(step);
+            if self.any_due(probes) {
+                let n = self.stepper.n_nodes();
+                let (x, y) = self.stepper.stokes.node_positions();
+                let st = &self.stepper.state;
+                let probe = Probe {
+                    t,
+                    step,
+                    x_o: [st.x_o[0], st.x_o[1]],
+                    x,
+                    y,
+                    d11: &st.d[..n],
+                    d12: &st.d[n..2 * n],
+                };
+                for w in &mut self.writers {
+                    if w.schedule().probe_due(step) {
+                        w.probe(&probe).map_err(SimError::Write)?;
+                    }
+                }
             }
             let objects = |s: &Schedule| step.is_multiple_of(s.object_every);
             if self.any_due(objects) {

@@ -5,7 +5,6 @@
 
 use super::Simulation;
 use activenem_schemas::SCHEMA_VERSION;
-use activenem_schemas::mesh::MeshTopology;
 use activenem_schemas::proto;
 use activenem_schemas::recording::{Recording, RecordingWriter};
 use activenem_schemas::scenario::Scenario;
@@ -22,6 +21,8 @@ pub struct Schedule {
     pub object_every: u64,
     /// Steps between checkpoints.
     pub checkpoint_every: u64,
+    /// Steps between probes of the field ([`Writer::probe`]); 0: never.
+    pub probe_every: u64,
 }
 
 /// Steps in `interval` of time (at least one).
@@ -32,15 +33,50 @@ pub(crate) fn steps_of(interval: f64, dt: f64) -> u64 {
 impl Schedule {
     /// The run config's: frames every `run.output_interval`, object states
     /// every `run.object_every` steps, checkpoints every
-    /// `run.checkpoint_interval`.
+    /// `run.checkpoint_interval`, probes every `run.defect_every` steps.
     pub fn of(s: &Scenario) -> Self {
         let (r, dt) = (&s.run, s.discretisation.dt);
         Self {
             frame_every: steps_of(r.output_interval, dt),
             object_every: u64::from(r.object_every),
             checkpoint_every: steps_of(r.checkpoint_interval, dt),
+            probe_every: u64::from(r.defect_every),
         }
     }
+
+    /// Whether a probe is due at `step`.
+    pub fn probe_due(&self, step: u64) -> bool {
+        self.probe_every > 0 && step.is_multiple_of(self.probe_every)
+    }
+}
+
+/// The field at one step, borrowed from the solver (nothing is copied):
+/// what a [`Writer::probe`] looks at between frames.
+#[derive(Debug, Clone, Copy)]
+pub struct Probe<'a> {
+    /// Simulated time.
+    pub t: f64,
+    /// Step index.
+    pub step: u64,
+    /// Object centre.
+    pub x_o: [f64; 2],
+    /// Node coordinates (the mesh moves with the object).
+    pub x: &'a [f64],
+    /// Node coordinates y.
+    pub y: &'a [f64],
+    /// D11 at the nodes.
+    pub d11: &'a [f64],
+    /// D12 at the nodes.
+    pub d12: &'a [f64],
+}
+
+/// Turns a probe of the field into the defect observation that
+/// [`McapWriter`] records on `/defects` (implemented outside the solver, by
+/// the tracker, so the solver does not depend on it). The observation is
+/// borrowed from the observer, which reuses it from probe to probe.
+pub trait Observer: Send {
+    /// The defects of the field `p`.
+    fn observe(&mut self, p: &Probe<'_>) -> Result<&proto::DefectObservation, String>;
 }
 
 /// Receives the records of a run its [`Schedule`] asks for. Errors are
@@ -54,16 +90,25 @@ pub trait Writer: Send {
     fn object(&mut self, o: &proto::ObjectState) -> Result<(), String>;
     /// Solver diagnostics.
     fn diagnostics(&mut self, d: &proto::Diagnostics) -> Result<(), String>;
+    /// The field at a probe step ([`Schedule::probe_every`]); by default
+    /// ignored.
+    fn probe(&mut self, _p: &Probe<'_>) -> Result<(), String> {
+        Ok(())
+    }
     /// A checkpoint (a durable point for writers that persist).
     fn checkpoint(&mut self, c: &proto::Checkpoint) -> Result<(), String>;
     /// The run ended (normally or not): close files.
     fn finish(&mut self) -> Result<(), String>;
 }
 
-/// Writes `run.mcap` through [`RecordingWriter`].
+/// Writes `run.mcap` through [`RecordingWriter`]; with an [`Observer`],
+/// also the defects of every probe on `/defects`.
 pub struct McapWriter {
     inner: Option<RecordingWriter>,
     schedule: Schedule,
+    /// The schedule's `probe_every`, in effect once there is an observer.
+    probe_every: u64,
+    observer: Option<Box<dyn Observer>>,
 }
 
 /// The run config message of a scenario.
@@ -81,17 +126,31 @@ impl McapWriter {
     pub fn new(w: RecordingWriter, schedule: Schedule) -> Self {
         Self {
             inner: Some(w),
-            schedule,
+            schedule: Schedule {
+                probe_every: 0,
+                ..schedule
+            },
+            probe_every: schedule.probe_every,
+            observer: None,
         }
+    }
+
+    /// Records the observations of `observer` on `/defects`, at the probes
+    /// of the schedule this writer was made with (`run.defect_every`).
+    pub fn with_observer(mut self, observer: Box<dyn Observer>) -> Self {
+        self.schedule.probe_every = self.probe_every;
+        self.observer = Some(observer);
+        self
     }
 
     /// Creates `path` with the header of `sim`'s run: its resolved scenario
     /// and the topology of its own mesh (the numbering of
     /// `activenem_ground::ogrid`, the container and the object radius the
-    /// solver uses); records on the run config's schedule.
+    /// solver uses); records on the run config's schedule (with no probes
+    /// until [`McapWriter::with_observer`]).
     pub fn create(path: &Path, sim: &Simulation) -> Result<Self, String> {
         let mesh = sim.stepper.mesh();
-        let topology = MeshTopology::o_grid(mesh.k as u32, mesh.n_theta as u32, mesh.n_r as u32);
+        let topology = sim.topology();
         let mut w =
             RecordingWriter::create(path, &run_config(&sim.scenario)).map_err(|e| e.to_string())?;
         w.write_topology(&topology.to_proto(&mesh.container.describe(), mesh.radius))
@@ -114,6 +173,9 @@ impl McapWriter {
         }
         for d in rec.diagnostics.iter().filter(|d| d.step < step) {
             w.write_diagnostics(d).map_err(|e| e.to_string())?;
+        }
+        for d in rec.observations.iter().filter(|d| d.step < step) {
+            w.write_defects(d).map_err(|e| e.to_string())?;
         }
         Ok(())
     }
@@ -138,6 +200,17 @@ impl Writer for McapWriter {
     fn diagnostics(&mut self, d: &proto::Diagnostics) -> Result<(), String> {
         self.w()?.write_diagnostics(d).map_err(|e| e.to_string())
     }
+    fn probe(&mut self, p: &Probe<'_>) -> Result<(), String> {
+        let Some(observer) = self.observer.as_mut() else {
+            return Ok(());
+        };
+        let o = observer.observe(p)?;
+        self.inner
+            .as_mut()
+            .ok_or_else(|| "the recording is already closed".to_string())?
+            .write_defects(o)
+            .map_err(|e| e.to_string())
+    }
     fn checkpoint(&mut self, c: &proto::Checkpoint) -> Result<(), String> {
         self.w()?.write_checkpoint(c).map_err(|e| e.to_string())
     }
@@ -160,6 +233,8 @@ pub struct Recorded {
     pub diagnostics: Vec<proto::Diagnostics>,
     /// Checkpoints.
     pub checkpoints: Vec<proto::Checkpoint>,
+    /// The steps of the probes.
+    pub probes: Vec<u64>,
     /// Whether `finish` was called.
     pub finished: bool,
 }
@@ -203,6 +278,9 @@ impl Writer for MemoryWriter {
     }
     fn diagnostics(&mut self, d: &proto::Diagnostics) -> Result<(), String> {
         self.with(|r| r.diagnostics.push(*d))
+    }
+    fn probe(&mut self, p: &Probe<'_>) -> Result<(), String> {
+        self.with(|r| r.probes.push(p.step))
     }
     fn checkpoint(&mut self, c: &proto::Checkpoint) -> Result<(), String> {
         self.with(|r| r.checkpoints.push(c.clone()))

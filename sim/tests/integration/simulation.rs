@@ -47,6 +47,7 @@ fn writers_keep_their_own_schedules() {
         frame_every: 2 * run_schedule.frame_every,
         object_every: u64::MAX,
         checkpoint_every: u64::MAX,
+        probe_every: 0,
     });
     sim.add_writer(Box::new(all.clone()));
     sim.add_writer(Box::new(sparse.clone()));
@@ -65,6 +66,10 @@ fn writers_keep_their_own_schedules() {
     assert_eq!(b.checkpoints[0], a.checkpoints[0]);
     assert_eq!(b.checkpoints[1], *a.checkpoints.last().unwrap());
     assert!(a.finished && b.finished);
+    // probes: every run.defect_every steps (default 5) for the run's
+    // writer, step 0 and the last step (20) among them; none for the other
+    assert_eq!(a.probes, [0, 5, 10, 15, 20]);
+    assert!(b.probes.is_empty());
 }
 
 /// Everything recorded but the wall time per step is bit-identical.
@@ -331,7 +336,7 @@ fn object_velocity_converges_under_k_and_mesh_refinement() {
 fn step_bench_splits_the_step_and_stability_trials_tell_stable_from_unstable() {
     use activenem_sim::simulation::bench::{Trial, bench_step, stability_trial};
     let s = coarse(&[]);
-    let row = bench_step(&s, 2, 5).unwrap();
+    let row = bench_step(&s, 2, 5, None).unwrap();
     let p = row.parts;
     for (name, v) in [
         ("closure", p.closure),

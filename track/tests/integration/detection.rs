@@ -241,12 +241,14 @@ fn bad_frames_are_errors() {
     let topo = MeshTopology::o_grid(3, 8, 2);
     let mut ft = activenem_track::FrameTracker::new(topo, &activenem_track::TrackParams::default());
     let e = ft
-        .push(0, f64::NAN, (0.0, 0.0), &x, &y, &d11, &good)
+        .push(0, f64::NAN, 0, (0.0, 0.0), &x, &y, &d11, &good)
         .unwrap_err();
     assert!(matches!(e, FrameError::TimeNotIncreasing { .. }), "{e}");
-    ft.push(0, 1.0, (0.0, 0.0), &x, &y, &d11, &good).unwrap();
+    ft.push(0, 1.0, 0, (0.0, 0.0), &x, &y, &d11, &good).unwrap();
     for t in [1.0, 0.5, f64::NAN] {
-        let e = ft.push(1, t, (0.0, 0.0), &x, &y, &d11, &good).unwrap_err();
+        let e = ft
+            .push(1, t, 5, (0.0, 0.0), &x, &y, &d11, &good)
+            .unwrap_err();
         assert!(
             matches!(e, FrameError::TimeNotIncreasing { previous: 1.0, .. }),
             "{t}: {e}"

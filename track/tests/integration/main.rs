@@ -2,6 +2,7 @@
 //! inputs, rate and determinism.
 
 mod detection;
+mod in_situ;
 mod inputs;
 mod rate_and_determinism;
 mod regression;

@@ -79,7 +79,7 @@ fn a_real_stretch_counts_on_the_polynomial_and_gives_its_events() {
         }
     };
     for (e, w) in events.iter().zip(&rows) {
-        assert_eq!(e.frame, w[0].parse::<u64>().unwrap());
+        assert_eq!(e.frame, Some(w[0].parse::<u64>().unwrap()));
         assert_eq!((e.kind.as_str(), e.place.as_str()), (w[1], w[2]));
         assert_eq!((e.track_a, e.track_b), (opt(w[3]), opt(w[4])));
         for (got, want) in [(e.x, num(w[5])), (e.y, num(w[6]))] {

@@ -58,12 +58,12 @@ fn run_every(fields: &[SyntheticField], objects: &[proto::ObjectState], dt: f64)
         let frames: Vec<u64> = defects
             .iter()
             .filter(|d| d.track_id == tr.id)
-            .map(|d| d.frame)
+            .map(|d| d.frame.expect("frames only"))
             .collect();
         let last = tr.death_frame.unwrap_or(fields.len() as u64 - 1);
         assert_eq!(
             frames,
-            (tr.birth_frame..=last).collect::<Vec<_>>(),
+            (tr.birth_frame.expect("seen in a frame")..=last).collect::<Vec<_>>(),
             "track {tr:?}"
         );
         assert!(
@@ -78,13 +78,13 @@ fn run_every(fields: &[SyntheticField], objects: &[proto::ObjectState], dt: f64)
         let n = |q: f64| {
             defects
                 .iter()
-                .filter(|d| d.frame == o.frame && d.charge == q)
+                .filter(|d| d.frame == Some(o.frame) && d.charge == q)
                 .count() as u32
         };
         assert_eq!((o.n_plus, o.n_minus, o.n_other), (n(0.5), n(-0.5), 0));
         let bulk: f64 = defects
             .iter()
-            .filter(|d| d.frame == o.frame)
+            .filter(|d| d.frame == Some(o.frame))
             .map(|d| d.charge)
             .sum();
         assert_eq!(bulk, o.m_wall - o.m_o, "frame {}", o.frame);
@@ -110,7 +110,7 @@ fn only_event(t: &Tables) -> (EventKey<'_>, Option<f64>) {
         (
             e.kind.as_str(),
             e.place.as_str(),
-            e.frame,
+            e.frame.expect("at a frame"),
             e.dm_o,
             e.dm_wall,
             e.balanced,
@@ -144,11 +144,19 @@ fn pair_forms_and_annihilates() {
     assert_eq!(t.events.len(), 2, "{:?}", t.events);
     let (f, a) = (&t.events[0], &t.events[1]);
     assert_eq!(
-        (f.kind.as_str(), f.place.as_str(), f.frame),
+        (
+            f.kind.as_str(),
+            f.place.as_str(),
+            f.frame.expect("at a frame")
+        ),
         ("pair_formation", "bulk", 3)
     );
     assert_eq!(
-        (a.kind.as_str(), a.place.as_str(), a.frame),
+        (
+            a.kind.as_str(),
+            a.place.as_str(),
+            a.frame.expect("at a frame")
+        ),
         ("pair_annihilation", "bulk", 12)
     );
     assert!(f.balanced && a.balanced);
@@ -162,7 +170,10 @@ fn pair_forms_and_annihilates() {
     assert_eq!((f.track_a, f.track_b), (Some(plus.id), Some(minus.id)));
     for tr in &t.tracks {
         assert_eq!(
-            (tr.birth_frame, tr.birth_kind.as_str()),
+            (
+                tr.birth_frame.expect("seen in a frame"),
+                tr.birth_kind.as_str()
+            ),
             (3, "pair_formation")
         );
         assert_eq!(tr.death_frame, Some(11));
@@ -172,7 +183,7 @@ fn pair_forms_and_annihilates() {
     // positions follow the prescribed path
     let mut worst: f64 = 0.0;
     for d in &t.defects {
-        let s = sep[d.frame as usize];
+        let s = sep[d.frame.expect("frames only") as usize];
         let want = if d.charge > 0.0 {
             0.2 - s / 2.0
         } else {
@@ -226,7 +237,11 @@ fn minus_half_emitted_from_object() {
     assert_eq!(t.events.len(), 1, "{:?}", t.events);
     let e = &t.events[0];
     assert_eq!(
-        (e.kind.as_str(), e.place.as_str(), e.frame),
+        (
+            e.kind.as_str(),
+            e.place.as_str(),
+            e.frame.expect("at a frame")
+        ),
         ("object_emission", "object", 3)
     );
     assert_eq!((e.dm_o, e.dm_wall, e.balanced), (0.5, 0.0, true));
@@ -262,13 +277,20 @@ fn plus_half_absorbed_at_wall() {
     assert_eq!(t.events.len(), 1, "{:?}", t.events);
     let e = &t.events[0];
     assert_eq!(
-        (e.kind.as_str(), e.place.as_str(), e.frame),
+        (
+            e.kind.as_str(),
+            e.place.as_str(),
+            e.frame.expect("at a frame")
+        ),
         ("wall_absorption", "wall", 6)
     );
     assert_eq!((e.dm_o, e.dm_wall, e.balanced), (0.0, -0.5, true));
     assert_eq!(t.tracks.len(), 1);
     let tr = &t.tracks[0];
-    assert_eq!((tr.birth_kind.as_str(), tr.birth_frame), ("initial", 0));
+    assert_eq!(
+        (tr.birth_kind.as_str(), tr.birth_frame),
+        ("initial", Some(0))
+    );
     assert_eq!(
         (tr.death_frame, tr.death_kind.as_deref()),
         (Some(5), Some("wall_absorption"))
@@ -299,7 +321,7 @@ fn vanishing_defect_is_unbalanced() {
     assert!(
         t.events
             .iter()
-            .any(|e| e.kind == "unbalanced" && e.place == "bulk" && e.frame == 3)
+            .any(|e| e.kind == "unbalanced" && e.place == "bulk" && e.frame == Some(3))
     );
     assert!(
         t.events
@@ -347,7 +369,15 @@ fn two_minus_halves_shed_then_plus_half_absorbed() {
     let kinds: Vec<(&str, u64, f64, f64, bool)> = t
         .events
         .iter()
-        .map(|e| (e.kind.as_str(), e.frame, e.dm_o, e.dm_wall, e.balanced))
+        .map(|e| {
+            (
+                e.kind.as_str(),
+                e.frame.expect("at a frame"),
+                e.dm_o,
+                e.dm_wall,
+                e.balanced,
+            )
+        })
         .collect();
     assert_eq!(&m_o[5..], &[1.0, 1.0, 1.0, 1.0, 1.0, 1.5, 1.5]);
     assert_eq!(
