@@ -71,6 +71,9 @@ pub enum AnalyzeError {
     /// Writing the summary table failed.
     #[error(transparent)]
     Table(#[from] activenem_schemas::tables::TableError),
+    /// A validation check names an observable there is no reader for.
+    #[error("{0}")]
+    Observable(String),
     /// A plot could not be drawn or saved.
     #[error("{path}: plotting failed: {message}")]
     Plot {

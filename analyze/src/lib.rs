@@ -8,6 +8,8 @@
 //!   and `plots/`, with the parameter study across them.
 //! - [`paper::fixed_point_headlines`]: a run's headline numbers beside the
 //!   paper's (`data/reference/paper.json`).
+//! - [`validation`]: the table of `activenem validate` (the paper's
+//!   numbers beside the runs').
 //! - [`plot`]: the figures, and generic charts other stages call
 //!   ([`plot::work_precision_chart`], [`plot::line_chart`]).
 
@@ -22,6 +24,7 @@ pub mod run;
 pub mod series;
 pub mod signal;
 pub mod study;
+pub mod validation;
 
 pub use classify::{Outcome, RunAnalysis, analyze_series};
 pub use error::AnalyzeError;

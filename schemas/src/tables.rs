@@ -456,6 +456,31 @@ table!(
     evidence: String,
 });
 
+table!(
+    /// One row per number `activenem validate` compares with the paper.
+    ValidationRow, "validation", {
+    /// The check's id (`data/reference/paper.json`, `checks`).
+    id: String,
+    /// What is compared.
+    quantity: String,
+    /// The run (or computation) it is read from.
+    case_id: String,
+    /// The paper's value.
+    paper: f64,
+    /// This code's value; null when the run did not reach it.
+    ours: Option<f64>,
+    /// Its uncertainty (spread over cycles, drift), when there is one.
+    uncertainty: Option<f64>,
+    /// The largest |ours - paper| that passes.
+    tolerance: f64,
+    /// pass, fail, differs (fails, with a known reason), missing.
+    status: String,
+    /// The known reason of a difference, or why a value is missing.
+    note: Option<String>,
+    /// The sentence or figure of the paper the value comes from.
+    source: String,
+});
+
 /// The file name of a table in a run folder: `<name>.parquet`.
 pub fn table_path<R: TableRow>(dir: &Path) -> PathBuf {
     dir.join(format!("{}.parquet", R::NAME))

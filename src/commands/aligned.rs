@@ -117,6 +117,19 @@ fn build(a: &AlignedArgs) -> anyhow::Result<AlignedModel> {
     })?)
 }
 
+/// The stable equilibrium of `activenem aligned` with its defaults (alpha
+/// = 4.8, radial, the default resolution and offsets), if there is one.
+pub fn default_r_eq() -> anyhow::Result<Option<f64>> {
+    use clap::{Args, FromArgMatches};
+    let matches = AlignedArgs::augment_args(clap::Command::new("aligned"))
+        .try_get_matches_from(["aligned"])?;
+    let a = AlignedArgs::from_arg_matches(&matches)?;
+    let mut m = build(&a)?;
+    let offsets = parse_offsets(&a.ro, m.max_offset())?;
+    let (_, eq) = solve(&mut m, &offsets)?;
+    Ok(eq.iter().find(|e| e.stable).map(|e| e.r_eq))
+}
+
 /// The curve and its equilibria.
 fn solve(
     m: &mut AlignedModel,

@@ -11,6 +11,7 @@ mod safety;
 mod sim;
 mod stages;
 mod sweep;
+mod validate;
 mod view;
 
 use clap::{Parser, Subcommand};
@@ -154,19 +155,11 @@ enum Command {
     /// or on a Slurm cluster (a job array); `sweep status DIR` and
     /// `sweep collect DIR` follow and aggregate it.
     Sweep(sweep::SweepArgs),
-    /// Run the long reproduction suite of the paper's numbers.
-    Validate {
-        /// Only list the validations and their expected run times.
-        #[arg(long)]
-        list: bool,
-    },
-}
-
-fn not_built(stage: &str, issue: u32) -> anyhow::Result<ExitCode> {
-    eprintln!(
-        "activenem {stage}: this stage has not been built yet (tracked as issue {issue}); nothing was done"
-    );
-    Ok(ExitCode::from(NOT_BUILT))
+    /// Re-earn the paper's numbers: run the validation suite (finished runs
+    /// are reused) and write validation.parquet and validation.md, one row
+    /// per number with the paper's value, ours, the tolerance and the
+    /// verdict.
+    Validate(validate::ValidateArgs),
 }
 
 /// Runs the chosen subcommand.
@@ -195,7 +188,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
             save,
             spawn,
         } => view::view(&recording, tables.as_deref(), save.as_deref(), spawn),
-        Command::Validate { .. } => not_built("validate", 10),
+        Command::Validate(args) => validate::validate(args),
         Command::Closure(args) => closure::closure(args),
         Command::Homogeneous(args) => closure::homogeneous(args),
         Command::Bench {

@@ -4,6 +4,7 @@
 mod in_situ;
 mod safety;
 mod sweep;
+mod validate;
 
 use activenem_schemas::recording::Recording;
 use std::path::Path;
@@ -212,14 +213,6 @@ fn output_directory_holds_the_run_folders() {
     let o = activenem(&["check", "--set", "output.directory=\" \""], dir.path());
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("output.directory"), "{}", stderr(&o));
-}
-
-#[test]
-fn stages_not_built_yet_say_so_and_exit_3() {
-    let dir = tempfile::tempdir().unwrap();
-    let o = activenem(&["validate"], dir.path());
-    assert_eq!(o.status.code(), Some(3));
-    assert!(stderr(&o).contains("not been built yet"), "{}", stderr(&o));
 }
 
 /// Without the `rerun` feature, `view` says how to get it and exits 3.

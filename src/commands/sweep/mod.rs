@@ -162,7 +162,38 @@ fn start(args: SweepArgs) -> anyhow::Result<ExitCode> {
     s.mem = args.mem.clone().or(s.mem.take());
     s.account = args.account.clone().or(s.account.take());
     s.cpus_per_task = args.cpus_per_task.or(s.cpus_per_task);
+    let opts = Execution {
+        executor: args.executor,
+        jobs: args.jobs,
+        emit: args.emit,
+        wait: args.wait,
+        dry_run: args.dry_run,
+        skip_invalid: args.skip_invalid,
+    };
+    execute(&plan, &file, &dir, &opts)
+}
 
+/// How [`execute`] runs a plan (the flags of `activenem sweep`).
+#[derive(Debug, Clone, Copy)]
+pub struct Execution {
+    /// Where the runs execute.
+    pub executor: Executor,
+    /// Local executor: runs at once [default: the number of cores].
+    pub jobs: Option<usize>,
+    /// Slurm: only write the scripts.
+    pub emit: bool,
+    /// Slurm: wait until every submitted run has finished.
+    pub wait: bool,
+    /// Only print the points.
+    pub dry_run: bool,
+    /// Run the valid points even if some are invalid.
+    pub skip_invalid: bool,
+}
+
+/// Runs the points of `plan` that are not done into the sweep folder `dir`
+/// (`file`, the plan's source, is copied there as `sweep.toml`).
+pub fn execute(plan: &Plan, file: &Path, dir: &Path, args: &Execution) -> anyhow::Result<ExitCode> {
+    let (plan, dir) = (plan.clone(), dir.to_path_buf());
     let done: Vec<bool> = plan
         .points
         .iter()
@@ -200,7 +231,7 @@ fn start(args: SweepArgs) -> anyhow::Result<ExitCode> {
         bail!("--emit writes a Slurm script: use it with --executor slurm");
     }
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    std::fs::copy(&file, dir.join("sweep.toml"))
+    std::fs::copy(file, dir.join("sweep.toml"))
         .with_context(|| format!("copying {} into {}", file.display(), dir.display()))?;
     manifest::write_plan(&dir, &plan)?;
     // points that are done with the same scenario are skipped; the rest run

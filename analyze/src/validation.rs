@@ -1,0 +1,297 @@
+//! The table of `activenem validate`: each number the paper reports beside
+//! the one a run gives, with the tolerance and the verdict.
+//!
+//! The checks live in `data/reference/paper.json` under `checks`: each names
+//! the case it is read from (a run of `data/validation/suite.toml`, or the
+//! sharply aligned model), the observable, the paper's value (a key of the
+//! same file, so every number is stored once), the tolerance on
+//! `|ours - paper|`, the sentence or figure of the paper it comes from, and,
+//! where this code is known to differ, why. Every value of the table comes
+//! from the runs' tables ([`observe_run`]), never typed in.
+
+use crate::error::AnalyzeError;
+use activenem_schemas::tables::{ObjectRow, SummaryRow, ValidationRow, read_table, table_path};
+use std::path::Path;
+
+/// The paper's reference values, as stored.
+const PAPER_JSON: &str = include_str!("../../data/reference/paper.json");
+
+/// One number to compare.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Check {
+    /// Its id.
+    pub id: String,
+    /// What is compared, in words.
+    pub quantity: String,
+    /// The case it is read from.
+    pub case: String,
+    /// The observable ([`observe_run`]'s names, or `aligned_r_eq`).
+    pub observable: String,
+    /// The paper's value.
+    pub paper: f64,
+    /// The largest `|ours - paper|` that passes.
+    pub tolerance: f64,
+    /// Why this code differs, where it is known to.
+    pub differs: Option<String>,
+    /// The value this code is known to give instead (its converged one),
+    /// within `tolerance`; without it, any value beyond the tolerance of a
+    /// check with `differs` is the known difference (an outcome that
+    /// depends on the perturbation).
+    pub differs_value: Option<f64>,
+    /// The sentence or figure of the paper.
+    pub source: String,
+}
+
+/// The value at a dotted key (`fixed_point.r_eq`; a number indexes an
+/// array: `r_eq_dependence.alpha_0_to_6.1`).
+fn lookup<'a>(v: &'a serde_json::Value, key: &str) -> Option<&'a serde_json::Value> {
+    key.split('.').try_fold(v, |v, k| match k.parse::<usize>() {
+        Ok(i) if v.is_array() => v.get(i),
+        _ => v.get(k),
+    })
+}
+
+/// The checks of `data/reference/paper.json`, their paper values looked up.
+pub fn checks() -> Result<Vec<Check>, String> {
+    let v: serde_json::Value =
+        serde_json::from_str(PAPER_JSON).map_err(|e| format!("paper.json: {e}"))?;
+    let list = v
+        .get("checks")
+        .and_then(|c| c.as_array())
+        .ok_or("paper.json: no `checks` list")?;
+    list.iter()
+        .map(|c| {
+            let text = |k: &str| -> Result<String, String> {
+                c.get(k)
+                    .and_then(|s| s.as_str())
+                    .map(str::to_string)
+                    .ok_or_else(|| format!("paper.json: a check without `{k}`: {c}"))
+            };
+            let key = text("paper")?;
+            let paper = lookup(&v, &key)
+                .and_then(serde_json::Value::as_f64)
+                .ok_or_else(|| format!("paper.json: check {}: no number at `{key}`", c["id"]))?;
+            let tolerance = c
+                .get("tolerance")
+                .and_then(serde_json::Value::as_f64)
+                .filter(|t| t.is_finite() && *t >= 0.0)
+                .ok_or_else(|| format!("paper.json: check {}: tolerance >= 0 missing", c["id"]))?;
+            Ok(Check {
+                id: text("id")?,
+                quantity: text("quantity")?,
+                case: text("case")?,
+                observable: text("observable")?,
+                paper,
+                tolerance,
+                differs: c
+                    .get("differs")
+                    .and_then(|s| s.as_str())
+                    .map(str::to_string),
+                differs_value: c.get("differs_value").and_then(serde_json::Value::as_f64),
+                source: text("source")?,
+            })
+        })
+        .collect()
+}
+
+/// A value read from a run, or why there is none.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Observed {
+    /// The value.
+    pub value: Option<f64>,
+    /// Its uncertainty.
+    pub uncertainty: Option<f64>,
+    /// Why there is no value.
+    pub missing: Option<String>,
+}
+
+impl Observed {
+    /// A value with an optional uncertainty.
+    pub fn of(value: f64, uncertainty: Option<f64>) -> Self {
+        Self {
+            value: Some(value),
+            uncertainty,
+            missing: None,
+        }
+    }
+
+    /// No value, and why.
+    pub fn none(why: impl Into<String>) -> Self {
+        Self {
+            value: None,
+            uncertainty: None,
+            missing: Some(why.into()),
+        }
+    }
+}
+
+/// The observables [`observe_run`] reads.
+pub const OBSERVABLES: [&str; 10] = [
+    "r_eq",
+    "m_o",
+    "settle_time",
+    "period",
+    "amplitude",
+    "events_per_cycle",
+    "limit_cycle",
+    "fixed_point",
+    "r_o_max",
+    "lam1_max_end",
+];
+
+/// Observable `name` of the run folder `dir`, from its `summary` table
+/// (the outcome's numbers: `r_eq` with its drift, `m_o`, `settle_time`,
+/// `period` and `amplitude` with their spread over settled cycles,
+/// `events_per_cycle`, `limit_cycle` and `fixed_point`: 1 if the run is
+/// labelled so, else 0) and its `object` table (`r_o_max`: the largest r_o of
+/// the run, `lam1_max_end`: the largest lam1 of its last frame).
+pub fn observe_run(name: &str, dir: &Path) -> Result<Observed, AnalyzeError> {
+    if ["r_o_max", "lam1_max_end"].contains(&name) {
+        let (rows, _) = read_table::<ObjectRow>(&table_path::<ObjectRow>(dir))?;
+        let Some(last) = rows.last() else {
+            return Ok(Observed::none("the object table is empty"));
+        };
+        return Ok(if name == "r_o_max" {
+            Observed::of(rows.iter().map(|r| r.r).fold(f64::MIN, f64::max), None)
+        } else {
+            Observed::of(last.lam1_max, None)
+        });
+    }
+    let (rows, _) = read_table::<SummaryRow>(&table_path::<SummaryRow>(dir))?;
+    let Some(s) = rows.first() else {
+        return Ok(Observed::none("the summary table is empty"));
+    };
+    let label = &s.label;
+    let pick = |v: Option<f64>, u: Option<f64>| match v {
+        Some(v) => Observed::of(v, u),
+        None => Observed::none(format!("the run is labelled {label}")),
+    };
+    Ok(match name {
+        "r_eq" => pick(s.r_eq, s.r_eq_drift.map(f64::abs)),
+        "m_o" => pick(s.m_o, None),
+        "settle_time" => pick(s.settle_time, None),
+        "period" => pick(s.period, s.period_std),
+        "amplitude" => pick(s.amplitude, s.amplitude_std),
+        "events_per_cycle" => pick(s.events_per_cycle, None),
+        "limit_cycle" | "fixed_point" => Observed::of(f64::from(u8::from(label == name)), None),
+        other => {
+            return Err(AnalyzeError::Observable(format!(
+                "unknown observable `{other}` (known: {})",
+                OBSERVABLES.join(", ")
+            )));
+        }
+    })
+}
+
+/// The row of `check` given what was observed.
+pub fn row(check: &Check, observed: &Observed) -> ValidationRow {
+    let (status, note) = match observed.value {
+        None => ("missing", observed.missing.clone()),
+        Some(v) if (v - check.paper).abs() <= check.tolerance => ("pass", None),
+        Some(v) => match (&check.differs, check.differs_value) {
+            (Some(why), None) => ("differs", Some(why.clone())),
+            (Some(why), Some(known)) if (v - known).abs() <= check.tolerance => {
+                ("differs", Some(why.clone()))
+            }
+            (Some(_), Some(known)) => (
+                "fail",
+                Some(format!(
+                    "neither the paper's value nor this code's known {known}"
+                )),
+            ),
+            (None, _) => ("fail", None),
+        },
+    };
+    ValidationRow {
+        id: check.id.clone(),
+        quantity: check.quantity.clone(),
+        case_id: check.case.clone(),
+        paper: check.paper,
+        ours: observed.value,
+        uncertainty: observed.uncertainty,
+        tolerance: check.tolerance,
+        status: status.into(),
+        note,
+        source: check.source.clone(),
+    }
+}
+
+/// The table as Markdown, one row per check.
+pub fn markdown(rows: &[ValidationRow]) -> String {
+    let mut s = String::from(
+        "| check | quantity | case | paper | ours | +- | tolerance | verdict | note | source |\n\
+         |---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    let num = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.6}"));
+    for r in rows {
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} | **{}** | {} | {} |\n",
+            r.id,
+            r.quantity,
+            r.case_id,
+            r.paper,
+            num(r.ours),
+            r.uncertainty.map_or("".to_string(), |u| format!("{u:.2e}")),
+            r.tolerance,
+            r.status,
+            r.note.as_deref().unwrap_or(""),
+            r.source.replace('|', "\\|"),
+        ));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every check of paper.json reads: a known observable, a paper value
+    /// found at its key (so no number is typed twice), a source.
+    #[test]
+    fn every_check_of_the_reference_file_is_complete() {
+        let c = checks().unwrap();
+        assert!(c.len() >= 6, "{c:?}");
+        for k in &c {
+            assert!(
+                OBSERVABLES.contains(&k.observable.as_str()) || k.observable == "aligned_r_eq",
+                "{k:?}"
+            );
+            assert!(!k.source.is_empty() && k.paper.is_finite(), "{k:?}");
+        }
+        let r_eq = c.iter().find(|k| k.id == "fixed_point.r_eq").unwrap();
+        assert_eq!(r_eq.paper, 0.85527);
+    }
+
+    /// Verdicts: within the tolerance passes, beyond it fails, or differs
+    /// when the check says why, and a missing value says why it is missing.
+    #[test]
+    fn verdicts_follow_the_tolerance() {
+        let mut k = Check {
+            id: "x".into(),
+            quantity: "q".into(),
+            case: "c".into(),
+            observable: "r_eq".into(),
+            paper: 1.0,
+            tolerance: 0.01,
+            differs: None,
+            differs_value: None,
+            source: "s".into(),
+        };
+        assert_eq!(row(&k, &Observed::of(1.009, None)).status, "pass");
+        assert_eq!(row(&k, &Observed::of(1.011, None)).status, "fail");
+        k.differs = Some("known".into());
+        let r = row(&k, &Observed::of(1.011, None));
+        assert_eq!(
+            (r.status.as_str(), r.note.as_deref()),
+            ("differs", Some("known"))
+        );
+        k.differs_value = Some(1.05);
+        assert_eq!(row(&k, &Observed::of(1.055, None)).status, "differs");
+        assert_eq!(row(&k, &Observed::of(1.2, None)).status, "fail");
+        let r = row(&k, &Observed::none("labelled chaotic"));
+        assert_eq!(
+            (r.status.as_str(), r.note.as_deref()),
+            ("missing", Some("labelled chaotic"))
+        );
+    }
+}
