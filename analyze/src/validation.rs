@@ -16,7 +16,9 @@ use std::path::Path;
 /// The paper's reference values, as stored.
 const PAPER_JSON: &str = include_str!("../../data/reference/paper.json");
 
-/// One number to compare.
+/// One number to compare. A check whose paper value is a range `[lo, hi]`
+/// (the axis of a figure whose data the paper does not give) compares with
+/// its middle within half its width: it passes inside the range.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Check {
     /// Its id.
@@ -68,14 +70,41 @@ pub fn checks() -> Result<Vec<Check>, String> {
                     .ok_or_else(|| format!("paper.json: a check without `{k}`: {c}"))
             };
             let key = text("paper")?;
-            let paper = lookup(&v, &key)
-                .and_then(serde_json::Value::as_f64)
-                .ok_or_else(|| format!("paper.json: check {}: no number at `{key}`", c["id"]))?;
-            let tolerance = c
-                .get("tolerance")
-                .and_then(serde_json::Value::as_f64)
-                .filter(|t| t.is_finite() && *t >= 0.0)
-                .ok_or_else(|| format!("paper.json: check {}: tolerance >= 0 missing", c["id"]))?;
+            let found = lookup(&v, &key);
+            // a number, or a range [lo, hi] (a figure's axis): its middle,
+            // passed within half its width
+            let (paper, half) = match found.and_then(serde_json::Value::as_array) {
+                Some(r) => match (
+                    r.first().and_then(|x| x.as_f64()),
+                    r.get(1).and_then(|x| x.as_f64()),
+                ) {
+                    (Some(lo), Some(hi)) if r.len() == 2 && lo <= hi => {
+                        (0.5 * (lo + hi), Some(0.5 * (hi - lo)))
+                    }
+                    _ => {
+                        return Err(format!(
+                            "paper.json: check {}: `{key}` is not a range [lo, hi]",
+                            c["id"]
+                        ));
+                    }
+                },
+                None => (
+                    found.and_then(serde_json::Value::as_f64).ok_or_else(|| {
+                        format!("paper.json: check {}: no number at `{key}`", c["id"])
+                    })?,
+                    None,
+                ),
+            };
+            let tolerance = match half {
+                Some(h) => h,
+                None => c
+                    .get("tolerance")
+                    .and_then(serde_json::Value::as_f64)
+                    .filter(|t| t.is_finite() && *t >= 0.0)
+                    .ok_or_else(|| {
+                        format!("paper.json: check {}: tolerance >= 0 missing", c["id"])
+                    })?,
+            };
             Ok(Check {
                 id: text("id")?,
                 quantity: text("quantity")?,
@@ -144,8 +173,30 @@ pub const OBSERVABLES: [&str; 10] = [
 /// `period` and `amplitude` with their spread over settled cycles,
 /// `events_per_cycle`, `limit_cycle` and `fixed_point`: 1 if the run is
 /// labelled so, else 0) and its `object` table (`r_o_max`: the largest r_o of
-/// the run, `lam1_max_end`: the largest lam1 of its last frame).
+/// the run, `lam1_max_end`: the largest lam1 of its last frame, `r_o_at:T`:
+/// r_o at the frame nearest time T, within 1, and `m_o_at:T` its m_o).
 pub fn observe_run(name: &str, dir: &Path) -> Result<Observed, AnalyzeError> {
+    if let Some((what, t)) = name
+        .strip_prefix("r_o_at:")
+        .map(|t| ("r", t))
+        .or_else(|| name.strip_prefix("m_o_at:").map(|t| ("m_o", t)))
+    {
+        let t: f64 = t.parse().map_err(|_| {
+            AnalyzeError::Observable(format!("`{name}`: not a time after the colon"))
+        })?;
+        let (rows, _) = read_table::<ObjectRow>(&table_path::<ObjectRow>(dir))?;
+        return Ok(
+            match rows
+                .iter()
+                .min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs()))
+            {
+                Some(r) if (r.t - t).abs() <= 1.0 => {
+                    Observed::of(if what == "r" { r.r } else { r.m_o }, None)
+                }
+                _ => Observed::none(format!("the run has no frame within 1 of t = {t}")),
+            },
+        );
+    }
     if ["r_o_max", "lam1_max_end"].contains(&name) {
         let (rows, _) = read_table::<ObjectRow>(&table_path::<ObjectRow>(dir))?;
         let Some(last) = rows.last() else {
@@ -216,6 +267,12 @@ pub fn row(check: &Check, observed: &Observed) -> ValidationRow {
     }
 }
 
+/// `v` to 9 decimals, without the float noise of a computed middle or half
+/// width (0.025000000000000022 is 0.025).
+pub fn short(v: f64) -> String {
+    format!("{}", (v * 1e9).round() / 1e9)
+}
+
 /// The table as Markdown, one row per check.
 pub fn markdown(rows: &[ValidationRow]) -> String {
     let mut s = String::from(
@@ -229,10 +286,10 @@ pub fn markdown(rows: &[ValidationRow]) -> String {
             r.id,
             r.quantity,
             r.case_id,
-            r.paper,
+            short(r.paper),
             num(r.ours),
             r.uncertainty.map_or("".to_string(), |u| format!("{u:.2e}")),
-            r.tolerance,
+            short(r.tolerance),
             r.status,
             r.note.as_deref().unwrap_or(""),
             r.source.replace('|', "\\|"),
@@ -253,13 +310,19 @@ mod tests {
         assert!(c.len() >= 6, "{c:?}");
         for k in &c {
             assert!(
-                OBSERVABLES.contains(&k.observable.as_str()) || k.observable == "aligned_r_eq",
+                OBSERVABLES.contains(&k.observable.as_str())
+                    || k.observable == "aligned_r_eq"
+                    || k.observable.starts_with("r_o_at:")
+                    || k.observable.starts_with("m_o_at:"),
                 "{k:?}"
             );
             assert!(!k.source.is_empty() && k.paper.is_finite(), "{k:?}");
         }
         let r_eq = c.iter().find(|k| k.id == "fixed_point.r_eq").unwrap();
         assert_eq!(r_eq.paper, 0.85527);
+        // a range: [0.815, 0.865] is 0.84 +- 0.025
+        let a0 = c.iter().find(|k| k.id == "alpha_to_0.r_o").unwrap();
+        assert!((a0.paper - 0.84).abs() < 1e-12 && (a0.tolerance - 0.025).abs() < 1e-12);
     }
 
     /// Verdicts: within the tolerance passes, beyond it fails, or differs

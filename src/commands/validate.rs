@@ -5,7 +5,7 @@
 //! `validation.parquet` and `validation.md`.
 
 use super::sweep::{Execution, Executor, execute};
-use activenem_analyze::validation::{Observed, checks, markdown, observe_run, row};
+use activenem_analyze::validation::{Observed, checks, markdown, observe_run, row, short};
 use activenem_schemas::staged::Staged;
 use activenem_schemas::tables::{TableMeta, ValidationRow, table_path, write_table_staged};
 use activenem_sweep::manifest::{self, State};
@@ -193,7 +193,8 @@ pub fn validate(a: ValidateArgs) -> anyhow::Result<ExitCode> {
             );
             println!("  {:<16} {what} (~{} min)", c.id, c.minutes);
             for k in wanted.iter().filter(|k| k.case == c.id) {
-                println!("      {:<28} paper {} +- {}", k.id, k.paper, k.tolerance);
+                let (p, t) = (short(k.paper), short(k.tolerance));
+                println!("      {:<28} paper {p} +- {t}", k.id);
             }
         }
         return Ok(ExitCode::SUCCESS);

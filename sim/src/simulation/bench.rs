@@ -9,7 +9,7 @@
 //! of in-situ defect detection is the observer's time on the last state,
 //! amortised over `run.defect_every`.
 
-use super::{McapWriter, Observer, Probe, SimError, Simulation, Writer, params_at};
+use super::{McapWriter, Observer, SimError, Simulation, Writer, params_at};
 use crate::step::{StepError, StepTimings};
 use activenem_schemas::proto;
 use activenem_schemas::scenario::Scenario;
@@ -116,18 +116,7 @@ pub fn bench_step(
     let output = per_frame / schedule.frame_every as f64;
     let probe = match observer {
         Some(obs) if schedule.probe_every > 0 => {
-            let n = sim.stepper.n_nodes();
-            let (x, y) = sim.stepper.stokes.node_positions();
-            let st = &sim.stepper.state;
-            let p = Probe {
-                t: st.t,
-                step: st.step,
-                x_o: [st.x_o[0], st.x_o[1]],
-                x,
-                y,
-                d11: &st.d[..n],
-                d12: &st.d[n..2 * n],
-            };
+            let p = super::probe_of(&sim.stepper);
             obs.observe(&p).map_err(SimError::Write)?;
             let reps = 50;
             let start = Instant::now();

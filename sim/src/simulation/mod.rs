@@ -135,6 +135,22 @@ pub fn params_at(s: &Scenario, t: f64) -> StepParams {
     }
 }
 
+/// The stepper's field at its current level, borrowed.
+fn probe_of(stepper: &Stepper) -> Probe<'_> {
+    let n = stepper.n_nodes();
+    let (x, y) = stepper.stokes.node_positions();
+    let st = &stepper.state;
+    Probe {
+        t: st.t,
+        step: st.step,
+        x_o: [st.x_o[0], st.x_o[1]],
+        x,
+        y,
+        d11: &st.d[..n],
+        d12: &st.d[n..2 * n],
+    }
+}
+
 impl Simulation {
     /// Sets up a run of `scenario` from the pattern of `initial.state`
     /// (refused when `initial.from` is set: see
@@ -440,18 +456,7 @@ impl Simulation {
             }
             let probes = |s: &Schedule| s.probe_due(step);
             if self.any_due(probes) {
-                let n = self.stepper.n_nodes();
-                let (x, y) = self.stepper.stokes.node_positions();
-                let st = &self.stepper.state;
-                let probe = Probe {
-                    t,
-                    step,
-                    x_o: [st.x_o[0], st.x_o[1]],
-                    x,
-                    y,
-                    d11: &st.d[..n],
-                    d12: &st.d[n..2 * n],
-                };
+                let probe = probe_of(&self.stepper);
                 for w in &mut self.writers {
                     if w.schedule().probe_due(step) {
                         w.probe(&probe).map_err(SimError::Write)?;
