@@ -20,7 +20,9 @@ use std::process::ExitCode;
 
 pub use activenem_schemas::scenario::DEFAULT_SCENARIO;
 
-/// Exit code of a stage that has not been built yet.
+/// Exit code of a stage this build leaves out (`view` without the `rerun`
+/// feature).
+#[cfg(not(feature = "rerun"))]
 pub const NOT_BUILT: u8 = 3;
 
 /// activenem: a free rigid object in a confined active contractile nematic.
