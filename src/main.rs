@@ -1,7 +1,8 @@
 //! The `activenem` command line: parse, call a stage, print.
 //!
 //! Exit codes: 0 success; 1 an error (bad input, failed run); 2 bad command
-//! line; 3 the requested stage has not been built yet.
+//! line; 3 the requested stage is not in this build; 130 interrupted;
+//! 141 the reader of the output went away.
 
 mod commands;
 
@@ -9,7 +10,31 @@ use clap::Parser;
 use commands::Cli;
 use std::process::ExitCode;
 
+/// Exit code when the reader of our output went away: 128 + SIGPIPE, as a
+/// Unix tool killed by the signal reports.
+const BROKEN_PIPE: i32 = 141;
+
+/// A print to a closed stdout or stderr (`activenem validate --list | head`)
+/// panics in Rust's print macros; stop quietly instead, as a Unix tool
+/// does. Every other panic keeps the default report.
+fn quiet_on_broken_pipe() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let p = info.payload();
+        let msg = p
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| p.downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if msg.starts_with("failed printing to std") && msg.contains("Broken pipe") {
+            std::process::exit(BROKEN_PIPE);
+        }
+        default(info);
+    }));
+}
+
 fn main() -> ExitCode {
+    quiet_on_broken_pipe();
     let cli = Cli::parse();
     // The whole command runs on a rayon worker thread: a parallel loop
     // started there runs on this thread and the other worker, instead of

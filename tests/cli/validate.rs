@@ -104,3 +104,20 @@ fn validate_lists_its_suite_and_names_a_missing_one() {
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("--suite"), "{}", stderr(&o));
 }
+
+/// Output into a closed pipe (`activenem validate --list | head`, the
+/// reader gone) ends quietly with 141, as a Unix tool's, not with a panic.
+#[test]
+fn output_into_a_closed_pipe_is_not_a_panic() {
+    let repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let o = std::process::Command::new(super::bin())
+        .args(["validate", "--list", "--full"])
+        .current_dir(repo)
+        .stdout(writer)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(141), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+}
