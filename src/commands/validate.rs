@@ -23,8 +23,10 @@ pub struct ValidateArgs {
     /// default].
     #[arg(long, conflicts_with = "full")]
     pub quick: bool,
-    /// The full suite: the quick one and the paper's chaotic starts to
-    /// t = 6000 (about 90 minutes here).
+    /// The full suite: the quick one, the paper's chaotic starts to
+    /// t = 6000, its alpha = 5 limit cycle and five ramps of the fixed
+    /// point (about two hours here; `--list --full` gives each case's
+    /// time).
     #[arg(long)]
     pub full: bool,
     /// Only list the cases and checks of the suite, with expected run times.
