@@ -169,7 +169,7 @@ pub const OBSERVABLES: [&str; 10] = [
 ];
 
 /// Observable `name` of the run folder `dir`, from its `summary` table
-/// (the outcome's numbers: `r_eq` with its drift, `m_o`, `settle_time`,
+/// (its last row: the window that ends the run; the outcome's numbers: `r_eq` with its drift, `m_o`, `settle_time`,
 /// `period` and `amplitude` with their spread over settled cycles,
 /// `events_per_cycle`, `limit_cycle` and `fixed_point`: 1 if the run is
 /// labelled so, else 0) and its `object` table (`r_o_max`: the largest r_o of
@@ -208,8 +208,9 @@ pub fn observe_run(name: &str, dir: &Path) -> Result<Observed, AnalyzeError> {
             Observed::of(last.lam1_max, None)
         });
     }
+    // a ramped run is analysed in windows: the outcome is the last one's
     let (rows, _) = read_table::<SummaryRow>(&table_path::<SummaryRow>(dir))?;
-    let Some(s) = rows.first() else {
+    let Some(s) = rows.last() else {
         return Ok(Observed::none("the summary table is empty"));
     };
     let label = &s.label;
@@ -323,6 +324,60 @@ mod tests {
         // a range: [0.815, 0.865] is 0.84 +- 0.025
         let a0 = c.iter().find(|k| k.id == "alpha_to_0.r_o").unwrap();
         assert!((a0.paper - 0.84).abs() < 1e-12 && (a0.tolerance - 0.025).abs() < 1e-12);
+    }
+
+    /// A ramped run's summary has a row per window: the outcome is the
+    /// last window's (the first, still on the ramp, is transient).
+    #[test]
+    fn the_outcome_of_a_windowed_run_is_its_last_windows() {
+        use activenem_schemas::tables::{TableMeta, write_table};
+        let dir = tempfile::tempdir().unwrap();
+        let row = |label: &str, start: f64, period: Option<f64>| SummaryRow {
+            run: "r".into(),
+            container: "circle:2".into(),
+            alpha: 5.0,
+            beta: 0.5,
+            zeta: 0.7,
+            d_t: 0.01,
+            d_r: 0.02,
+            x0: 0.1,
+            y0: 0.0,
+            label: label.into(),
+            window_start: start,
+            window_end: start + 500.0,
+            period,
+            period_std: period.map(|_| 1.25),
+            amplitude: None,
+            amplitude_std: None,
+            r_eq: None,
+            r_eq_drift: None,
+            m_o: Some(0.0),
+            settle_time: None,
+            events_per_cycle: None,
+            evidence: String::new(),
+        };
+        let rows = [
+            row("transient", 0.0, None),
+            row("limit_cycle", 500.0, Some(437.95)),
+        ];
+        write_table(
+            &table_path::<SummaryRow>(dir.path()),
+            &rows,
+            &TableMeta::new("", ""),
+        )
+        .unwrap();
+        assert_eq!(
+            observe_run("limit_cycle", dir.path()).unwrap(),
+            Observed::of(1.0, None)
+        );
+        assert_eq!(
+            observe_run("period", dir.path()).unwrap(),
+            Observed::of(437.95, Some(1.25))
+        );
+        assert!(matches!(
+            observe_run("speed", dir.path()),
+            Err(AnalyzeError::Observable(_))
+        ));
     }
 
     /// Verdicts: within the tolerance passes, beyond it fails, or differs
