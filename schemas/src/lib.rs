@@ -1,11 +1,13 @@
 //! Record types shared by every activenem stage: the scenario (run config),
-//! the mesh topology, the messages recorded in `run.mcap` ([`recording`]) and
-//! the Parquet tables ([`tables`]).
+//! the mesh topology, the messages recorded in `run.mcap` ([`recording`]),
+//! the Parquet tables ([`tables`]) and the field of one step
+//! ([`field::FieldView`]).
 //!
 //! Stages talk to each other only through these types and the files they
 //! describe, so a run recorded today can be tracked and analysed again with a
 //! better tracker next year.
 
+pub mod field;
 pub mod mesh;
 pub mod recording;
 pub mod scenario;

@@ -2,9 +2,10 @@
 //! every `run.defect_every` steps, its observations recorded on `/defects`
 //! (the solver does not depend on the tracker: this glue does).
 
+use activenem_schemas::field::FieldView;
 use activenem_schemas::mesh::MeshTopology;
 use activenem_schemas::proto;
-use activenem_sim::simulation::{Observer, Probe};
+use activenem_sim::simulation::Observer;
 use activenem_track::{DefectObserver, TrackParams};
 
 /// The detector of `activenem track` (its default core tolerance) on a
@@ -22,14 +23,12 @@ impl InSitu {
 }
 
 impl Observer for InSitu {
-    fn observe(&mut self, p: &Probe<'_>) -> Result<&proto::DefectObservation, String> {
-        self.0
-            .observe(p.t, p.step, (p.x_o[0], p.x_o[1]), p.x, p.y, p.d11, p.d12)
-            .map_err(|e| {
-                format!(
-                    "in-situ defect detection at t = {} (step {}): {e}",
-                    p.t, p.step
-                )
-            })
+    fn observe(&mut self, p: &FieldView<'_>) -> Result<&proto::DefectObservation, String> {
+        self.0.observe(p).map_err(|e| {
+            format!(
+                "in-situ defect detection at t = {} (step {}): {e}",
+                p.t, p.step
+            )
+        })
     }
 }

@@ -62,7 +62,7 @@ fn a_run_observed_in_situ_resolves_its_events() {
         let f = f.unwrap();
         let recorded = rec.observations.iter().find(|o| o.step == f.step).unwrap();
         let fresh = observer
-            .observe(f.t, f.step, (f.x_o, f.y_o), &f.x, &f.y, &f.d11, &f.d12)
+            .observe(&activenem_schemas::field::FieldView::of_frame(&f))
             .unwrap();
         assert_eq!(
             fresh.encode_to_vec(),

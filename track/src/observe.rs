@@ -6,6 +6,7 @@
 
 use crate::detect::{FrameAnalyzer, FrameDefects, FrameError};
 use crate::geometry::distance_to_loop;
+use activenem_schemas::field::FieldView;
 use activenem_schemas::mesh::MeshTopology;
 use activenem_schemas::proto;
 
@@ -41,28 +42,17 @@ impl DefectObserver {
         self.analyzer.result()
     }
 
-    /// The defects of the field at time `t`, step `step`, with object
-    /// centre `x_o`, node coordinates `x`, `y` and `D11`, `D12` at the
-    /// nodes.
-    #[allow(clippy::too_many_arguments)]
-    pub fn observe(
-        &mut self,
-        t: f64,
-        step: u64,
-        x_o: (f64, f64),
-        x: &[f64],
-        y: &[f64],
-        d11: &[f64],
-        d12: &[f64],
-    ) -> Result<&proto::DefectObservation, FrameError> {
-        self.analyzer.analyze(x, y, d11, d12)?;
+    /// The defects of the field `f`.
+    pub fn observe(&mut self, f: &FieldView<'_>) -> Result<&proto::DefectObservation, FrameError> {
+        let (x, y) = (f.x, f.y);
+        self.analyzer.analyze(x, y, f.d11, f.d12)?;
         let (found, topo) = (self.analyzer.result(), self.analyzer.topology());
         let ch = found.charges;
         let m = &mut self.msg;
-        m.t = t;
-        m.step = step;
-        m.x_o = x_o.0;
-        m.y_o = x_o.1;
+        m.t = f.t;
+        m.step = f.step;
+        m.x_o = f.x_o.0;
+        m.y_o = f.x_o.1;
         m.half_o = ch.half_o;
         m.half_wall = ch.half_wall;
         m.n_plus = ch.n_plus;

@@ -6,6 +6,7 @@ use crate::detect::FrameError;
 use crate::error::TrackError;
 use crate::link::{Observation, Tracker};
 use crate::observe::DefectObserver;
+use activenem_schemas::field::FieldView;
 use activenem_schemas::mesh::MeshTopology;
 use activenem_schemas::proto;
 use activenem_schemas::recording::Recording;
@@ -80,16 +81,7 @@ impl FrameTracker {
 
     /// Adds a recorded frame as frame number `index`.
     pub fn push_frame(&mut self, index: u64, f: &proto::Frame) -> Result<(), FrameError> {
-        self.push(
-            index,
-            f.t,
-            f.step,
-            (f.x_o, f.y_o),
-            &f.x,
-            &f.y,
-            &f.d11,
-            &f.d12,
-        )?;
+        self.push(index, &FieldView::of_frame(f))?;
         // the largest fluid speed, when the velocity was recorded
         let u_max = if f.u_x.is_empty() || f.u_x.len() != f.u_y.len() {
             f64::NAN
@@ -106,29 +98,13 @@ impl FrameTracker {
         Ok(())
     }
 
-    /// Adds frame `index` at time `t`, solver step `step`, with object
-    /// centre `x_o`, node coordinates `x`, `y` and `D11`, `D12` at the
-    /// nodes.
-    #[allow(clippy::too_many_arguments)]
-    pub fn push(
-        &mut self,
-        index: u64,
-        t: f64,
-        step: u64,
-        x_o: (f64, f64),
-        x: &[f64],
-        y: &[f64],
-        d11: &[f64],
-        d12: &[f64],
-    ) -> Result<(), FrameError> {
+    /// Adds the field `f` as frame number `index`.
+    pub fn push(&mut self, index: u64, f: &FieldView<'_>) -> Result<(), FrameError> {
+        let (t, x_o) = (f.t, f.x_o);
         self.check_time(t)?;
-        // the observer and the linker are separate fields: the observation
-        // is borrowed while it is linked
-        let Self { observer, .. } = self;
-        let o = observer.observe(t, step, x_o, x, y, d11, d12)?;
-        let o = o.clone();
-        let ch_ok = o.identity_holds;
-        if !ch_ok {
+        // a copy (a few defects): `link` takes all of `self`
+        let o = self.observer.observe(f)?.clone();
+        if !o.identity_holds {
             self.out.identity_failures.push(index);
         }
         if o.n_other > 0 {

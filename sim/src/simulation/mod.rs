@@ -14,9 +14,7 @@ mod start;
 mod writers;
 
 pub use start::recorded_start;
-pub use writers::{
-    McapWriter, MemoryWriter, Observer, Probe, Recorded, Schedule, Writer, run_config,
-};
+pub use writers::{McapWriter, MemoryWriter, Observer, Recorded, Schedule, Writer, run_config};
 
 use crate::geometry::Vec2;
 use crate::mesh::Mesh;
@@ -24,6 +22,7 @@ use crate::nematic::{InitialField, RecordedD, initial_d, transfer_d};
 use crate::step::checkpoint::Checkpointed;
 use crate::step::{FlowOutput, SolverParams, StepError, StepParams, Stepper};
 use crate::stokes::RigidDof;
+use activenem_schemas::field::FieldView;
 use activenem_schemas::mesh::MeshTopology;
 use activenem_schemas::proto;
 use activenem_schemas::scenario::{Dof, Field, InitialState, Scenario};
@@ -136,14 +135,14 @@ pub fn params_at(s: &Scenario, t: f64) -> StepParams {
 }
 
 /// The stepper's field at its current level, borrowed.
-fn probe_of(stepper: &Stepper) -> Probe<'_> {
+fn probe_of(stepper: &Stepper) -> FieldView<'_> {
     let n = stepper.n_nodes();
     let (x, y) = stepper.stokes.node_positions();
     let st = &stepper.state;
-    Probe {
+    FieldView {
         t: st.t,
         step: st.step,
-        x_o: [st.x_o[0], st.x_o[1]],
+        x_o: (st.x_o[0], st.x_o[1]),
         x,
         y,
         d11: &st.d[..n],

@@ -5,6 +5,7 @@
 
 use super::Simulation;
 use activenem_schemas::SCHEMA_VERSION;
+use activenem_schemas::field::FieldView;
 use activenem_schemas::proto;
 use activenem_schemas::recording::{Recording, RecordingWriter};
 use activenem_schemas::scenario::Scenario;
@@ -50,33 +51,13 @@ impl Schedule {
     }
 }
 
-/// The field at one step, borrowed from the solver (nothing is copied):
-/// what a [`Writer::probe`] looks at between frames.
-#[derive(Debug, Clone, Copy)]
-pub struct Probe<'a> {
-    /// Simulated time.
-    pub t: f64,
-    /// Step index.
-    pub step: u64,
-    /// Object centre.
-    pub x_o: [f64; 2],
-    /// Node coordinates (the mesh moves with the object).
-    pub x: &'a [f64],
-    /// Node coordinates y.
-    pub y: &'a [f64],
-    /// D11 at the nodes.
-    pub d11: &'a [f64],
-    /// D12 at the nodes.
-    pub d12: &'a [f64],
-}
-
 /// Turns a probe of the field into the defect observation that
 /// [`McapWriter`] records on `/defects` (implemented outside the solver, by
 /// the tracker, so the solver does not depend on it). The observation is
 /// borrowed from the observer, which reuses it from probe to probe.
 pub trait Observer: Send {
     /// The defects of the field `p`.
-    fn observe(&mut self, p: &Probe<'_>) -> Result<&proto::DefectObservation, String>;
+    fn observe(&mut self, p: &FieldView<'_>) -> Result<&proto::DefectObservation, String>;
 }
 
 /// Receives the records of a run its [`Schedule`] asks for. Errors are
@@ -92,7 +73,7 @@ pub trait Writer: Send {
     fn diagnostics(&mut self, d: &proto::Diagnostics) -> Result<(), String>;
     /// The field at a probe step ([`Schedule::probe_every`]); by default
     /// ignored.
-    fn probe(&mut self, _p: &Probe<'_>) -> Result<(), String> {
+    fn probe(&mut self, _p: &FieldView<'_>) -> Result<(), String> {
         Ok(())
     }
     /// A checkpoint (a durable point for writers that persist).
@@ -200,7 +181,7 @@ impl Writer for McapWriter {
     fn diagnostics(&mut self, d: &proto::Diagnostics) -> Result<(), String> {
         self.w()?.write_diagnostics(d).map_err(|e| e.to_string())
     }
-    fn probe(&mut self, p: &Probe<'_>) -> Result<(), String> {
+    fn probe(&mut self, p: &FieldView<'_>) -> Result<(), String> {
         let Some(observer) = self.observer.as_mut() else {
             return Ok(());
         };
@@ -279,7 +260,7 @@ impl Writer for MemoryWriter {
     fn diagnostics(&mut self, d: &proto::Diagnostics) -> Result<(), String> {
         self.with(|r| r.diagnostics.push(*d))
     }
-    fn probe(&mut self, p: &Probe<'_>) -> Result<(), String> {
+    fn probe(&mut self, p: &FieldView<'_>) -> Result<(), String> {
         self.with(|r| r.probes.push(p.step))
     }
     fn checkpoint(&mut self, c: &proto::Checkpoint) -> Result<(), String> {

@@ -240,15 +240,20 @@ fn bad_frames_are_errors() {
     // frames must come in increasing time
     let topo = MeshTopology::o_grid(3, 8, 2);
     let mut ft = activenem_track::FrameTracker::new(topo, &activenem_track::TrackParams::default());
-    let e = ft
-        .push(0, f64::NAN, 0, (0.0, 0.0), &x, &y, &d11, &good)
-        .unwrap_err();
+    let field = |t: f64, step: u64| activenem_schemas::field::FieldView {
+        t,
+        step,
+        x_o: (0.0, 0.0),
+        x: &x,
+        y: &y,
+        d11: &d11,
+        d12: &good,
+    };
+    let e = ft.push(0, &field(f64::NAN, 0)).unwrap_err();
     assert!(matches!(e, FrameError::TimeNotIncreasing { .. }), "{e}");
-    ft.push(0, 1.0, 0, (0.0, 0.0), &x, &y, &d11, &good).unwrap();
+    ft.push(0, &field(1.0, 0)).unwrap();
     for t in [1.0, 0.5, f64::NAN] {
-        let e = ft
-            .push(1, t, 5, (0.0, 0.0), &x, &y, &d11, &good)
-            .unwrap_err();
+        let e = ft.push(1, &field(t, 5)).unwrap_err();
         assert!(
             matches!(e, FrameError::TimeNotIncreasing { previous: 1.0, .. }),
             "{t}: {e}"

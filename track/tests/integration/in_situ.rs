@@ -1,6 +1,7 @@
 //! In-situ defect observations (`/defects`) linked between frames: events
 //! that one output interval hides, resolved to the observation interval.
 
+use activenem_schemas::field::FieldView;
 use activenem_schemas::mesh::MeshTopology;
 use activenem_schemas::recording::Recording;
 use activenem_track::synth::{
@@ -44,7 +45,15 @@ fn recording(dir: &std::path::Path, core_tolerance: f64) -> Recording {
         let (x, y) = circle_nodes(&topo, f.object_centre, 1.0, 2.0);
         let (d11, d12) = f.sample(&x, &y);
         let o = observer
-            .observe(t, step, f.object_centre, &x, &y, &d11, &d12)
+            .observe(&FieldView {
+                t,
+                step,
+                x_o: f.object_centre,
+                x: &x,
+                y: &y,
+                d11: &d11,
+                d12: &d12,
+            })
             .unwrap();
         observations.push(o.clone());
     }
