@@ -62,6 +62,9 @@ impl Resolution {
     /// the largest the Stokes solver is sized and tested for (its
     /// manufactured-solution convergence test runs k = 2..=7).
     pub const K: std::ops::RangeInclusive<usize> = 2..=7;
+    /// Nodes of one element at the largest order, `(k + 1)^2`: the size of
+    /// a kernel's per-element stack buffers.
+    pub const MAX_ELEMENT_NODES: usize = (*Self::K.end() + 1) * (*Self::K.end() + 1);
     /// Elements around the object: at least 4 (the ray layouts need a
     /// quadrant each), at most 1024.
     pub const N_THETA: std::ops::RangeInclusive<usize> = 4..=1024;

@@ -9,9 +9,15 @@
 
 /// The smaller eigenvalue `lam1 = 1/2 - |D - I/2|`: 0 fully ordered, 1/2
 /// isotropic (and at a defect core); below 0 outside the physical set.
+///
+/// The root is the plain `sqrt(x^2 + y^2)` (within an ulp, as `hypot`): near
+/// the physical set `|D - I/2| <= 1`, far from overflow, and the solver
+/// takes this at every quadrature point of every step, where `hypot`'s
+/// rescaling costs about 5% of a step (`perf record` of `activenem sim`).
 #[inline]
 pub fn lam1(d11: f64, d12: f64) -> f64 {
-    0.5 - (d11 - 0.5).hypot(d12)
+    let x = d11 - 0.5;
+    0.5 - (x * x + d12 * d12).sqrt()
 }
 
 /// The order `S = lam2 - lam1 = 2 |D - I/2|`: 1 fully aligned, 0 isotropic.

@@ -48,6 +48,7 @@ pub use transfer::{RecordedD, transfer_d};
 
 use crate::closure::{Closure, ClosureError, Sym2};
 use crate::fem::{GEOM_STRIDE, Tabulation};
+use activenem_ground::ogrid::Resolution;
 
 /// Parameters of the D equation at one time.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -178,16 +179,24 @@ pub fn closure_at_quadrature<C: Closure + Sync + ?Sized>(
         .try_for_each(|(e, ((((((d, gd), s), c), b), it), lq))| {
             let conn = &elements[e * nb..(e + 1) * nb];
             let g = &geom[e * nq2 * GEOM_STRIDE..(e + 1) * nq2 * GEOM_STRIDE];
+            // the element's nodal values, gathered once for all its points
+            // (the sums below run over l in the same order either way)
+            let mut x = [(0.0, 0.0); Resolution::MAX_ELEMENT_NODES];
+            let x = &mut x[..nb];
+            for (xl, &n) in x.iter_mut().zip(conn) {
+                *xl = (d11[n as usize], d12[n as usize]);
+            }
             for q in 0..nq2 {
                 let gq = &g[q * GEOM_STRIDE..(q + 1) * GEOM_STRIDE];
                 let (mut v11, mut v12) = (0.0, 0.0);
                 let (mut a11, mut b11, mut a12, mut b12) = (0.0, 0.0, 0.0, 0.0);
-                for l in 0..nb {
-                    let n = conn[l] as usize;
-                    let (x11, x12) = (d11[n], d12[n]);
-                    let v = tab.val[q * nb + l];
-                    let dxi = tab.dxi[q * nb + l];
-                    let deta = tab.deta[q * nb + l];
+                let rows = q * nb..(q + 1) * nb;
+                for (((&v, &dxi), &deta), &(x11, x12)) in tab.val[rows.clone()]
+                    .iter()
+                    .zip(&tab.dxi[rows.clone()])
+                    .zip(&tab.deta[rows])
+                    .zip(x.iter())
+                {
                     v11 += v * x11;
                     v12 += v * x12;
                     a11 += dxi * x11;
@@ -204,9 +213,7 @@ pub fn closure_at_quadrature<C: Closure + Sync + ?Sized>(
                 lq[q] = lam1_of(v11, v12);
                 let (e11, e12) = if lq[q] < POINT_LAM1_TOL
                     && dips == Dips::Project
-                    && conn
-                        .iter()
-                        .all(|&n| lam1_of(d11[n as usize], d12[n as usize]) >= NODE_LAM1_TOL)
+                    && x.iter().all(|&(a, b)| lam1_of(a, b) >= NODE_LAM1_TOL)
                 {
                     project_onto_physical(v11, v12)
                 } else {
