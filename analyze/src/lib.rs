@@ -29,6 +29,9 @@ pub mod validation;
 pub use classify::{Outcome, RunAnalysis, analyze_series};
 pub use error::AnalyzeError;
 pub use params::AnalyzeParams;
-pub use plot::{WorkPrecisionPoint, line_chart, work_precision_chart};
+pub use plot::{
+    WorkPrecisionAxes, WorkPrecisionPoint, line_chart, work_precision_chart,
+    work_precision_chart_with,
+};
 pub use run::{AnalyzeReport, analyze_runs};
 pub use series::{Event, RunSeries};

@@ -481,6 +481,45 @@ table!(
     source: String,
 });
 
+table!(
+    /// One row per run and observable of `activenem study precision`: a
+    /// rung of a family of choices, its cost and its error against the
+    /// study's reference run.
+    PrecisionRow, "precision", {
+    /// The family the rung belongs to (`mesh`, `k`, `dt`, `reference`).
+    family: String,
+    /// The rung's setting within its family (`32 x 6`, `k = 4`, ...).
+    rung: String,
+    /// The run folder's name (rungs with the same settings share a run).
+    run: String,
+    /// Element order.
+    k: u32,
+    /// Elements around the object.
+    n_theta: u32,
+    /// Elements along each ray.
+    n_r: u32,
+    /// Time step.
+    dt: f64,
+    /// The run's state: done, failed, pending, running, interrupted.
+    state: String,
+    /// How a failed run failed (lam1 guard, NaN, contact, ...).
+    failure: Option<String>,
+    /// Simulated time reached (a failed run: the time it failed at).
+    t_reached: Option<f64>,
+    /// CPU seconds of the simulation.
+    sim_cpu_s: Option<f64>,
+    /// Wall seconds of the whole task (simulation, tracking, analysis).
+    wall_s: Option<f64>,
+    /// The observable (`activenem_analyze::validation::observe_run`).
+    observable: String,
+    /// Its value in this run; null when the run did not reach it.
+    value: Option<f64>,
+    /// Its value in the reference run.
+    reference: Option<f64>,
+    /// |value - reference|.
+    error: Option<f64>,
+});
+
 /// The file name of a table in a run folder: `<name>.parquet`.
 pub fn table_path<R: TableRow>(dir: &Path) -> PathBuf {
     dir.join(format!("{}.parquet", R::NAME))

@@ -10,6 +10,7 @@ mod run;
 mod safety;
 mod sim;
 mod stages;
+mod study;
 mod sweep;
 mod validate;
 mod view;
@@ -162,6 +163,10 @@ enum Command {
     /// per number with the paper's value, ours, the tolerance and the
     /// verdict.
     Validate(validate::ValidateArgs),
+    /// Studies over whole runs of a scene: `study precision` charts each
+    /// run's cost against the error of an observable over a ladder of
+    /// meshes, element orders and time steps.
+    Study(study::StudyArgs),
 }
 
 /// Runs the chosen subcommand.
@@ -191,6 +196,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
             spawn,
         } => view::view(&recording, tables.as_deref(), save.as_deref(), spawn),
         Command::Validate(args) => validate::validate(args),
+        Command::Study(args) => study::study(args),
         Command::Closure(args) => closure::closure(args),
         Command::Homogeneous(args) => closure::homogeneous(args),
         Command::Bench {

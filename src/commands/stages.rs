@@ -213,6 +213,7 @@ pub fn closure_chart(
             // exact closures are compared with another exact evaluation:
             // their error is rounding; floor it so it shows on a log axis
             error: r.max_abs_err.max(1e-16),
+            failure: None,
         })
         .collect();
     Ok(work_precision_chart(

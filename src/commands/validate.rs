@@ -4,7 +4,7 @@
 //! `data/reference/paper.json` whose case ran becomes a row of
 //! `validation.parquet` and `validation.md`.
 
-use super::sweep::{Execution, Executor, execute};
+use super::sweep::{Execution, Runner, execute};
 use activenem_analyze::validation::{Observed, checks, markdown, observe_run, row, short};
 use activenem_schemas::staged::Staged;
 use activenem_schemas::tables::{TableMeta, ValidationRow, table_path, write_table_staged};
@@ -32,13 +32,9 @@ pub struct ValidateArgs {
     /// Only list the cases and checks of the suite, with expected run times.
     #[arg(long)]
     pub list: bool,
-    /// Local executor: runs at once [default: the number of cores].
-    #[arg(short, long, value_name = "N")]
-    pub jobs: Option<usize>,
-    /// Where the runs execute: `local` or `slurm` (submitted, then waited
-    /// for).
-    #[arg(long, value_enum, default_value_t = Executor::Local)]
-    pub executor: Executor,
+    /// Where and how many runs at once.
+    #[command(flatten)]
+    pub runner: Runner,
     /// Output folder: runs under DIR/runs/<case>, and validation.parquet
     /// and validation.md.
     #[arg(short, long, value_name = "DIR", default_value = "out/validation")]
@@ -201,14 +197,7 @@ pub fn validate(a: ValidateArgs) -> anyhow::Result<ExitCode> {
         }
         return Ok(ExitCode::SUCCESS);
     }
-    let exec = Execution {
-        executor: a.executor,
-        jobs: a.jobs,
-        emit: false,
-        wait: true,
-        dry_run: false,
-        skip_invalid: false,
-    };
+    let exec = a.runner.execution(false);
     let dir = &a.output;
     // the runs, as sweeps: those from a scene first, then those that start
     // from one of their recordings (a case whose source run failed is

@@ -67,8 +67,19 @@ pub struct Status {
     pub pid: Option<u32>,
     /// Slurm job (`JOBID` or `JOBID_TASK`), if any.
     pub job: Option<String>,
-    /// Simulated time reached.
+    /// Simulated time reached (for a failed run, the time of the step that
+    /// failed).
     pub t_reached: Option<f64>,
+    /// CPU seconds of the simulation alone (every thread of the task,
+    /// without tracking and analysis): the cost a work-precision study
+    /// charts, steadier than wall time when other jobs share the machine.
+    #[serde(default)]
+    pub sim_cpu_s: Option<f64>,
+    /// How a failed run failed (`lam1 guard (node)`, `NaN`, `contact`,
+    /// ...: `activenem_sim::SimError::mode`); `None` for a run that did not
+    /// fail in the simulation.
+    #[serde(default)]
+    pub failure: Option<String>,
 }
 
 /// Seconds since the Unix epoch.
@@ -274,6 +285,16 @@ pub fn rebuild(sweep_dir: &Path, plan: &Plan) -> anyhow::Result<Vec<Status>> {
     cols.push(float_col(
         "t_reached",
         statuses.iter().map(|s| s.t_reached).collect(),
+        &mut fields,
+    ));
+    cols.push(float_col(
+        "sim_cpu_s",
+        statuses.iter().map(|s| s.sim_cpu_s).collect(),
+        &mut fields,
+    ));
+    cols.push(string_col(
+        "failure",
+        statuses.iter().map(|s| s.failure.clone()).collect(),
         &mut fields,
     ));
     cols.push(float_col(

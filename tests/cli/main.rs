@@ -3,6 +3,7 @@
 
 mod in_situ;
 mod safety;
+mod study;
 mod sweep;
 mod validate;
 
@@ -242,7 +243,7 @@ fn view_of_a_missing_recording_is_an_error() {
 #[test]
 fn help_documents_every_flag() {
     for sub in [
-        "run", "sim", "track", "analyze", "view", "check", "validate", "sweep",
+        "run", "sim", "track", "analyze", "view", "check", "validate", "sweep", "study",
     ] {
         let o = activenem(&[sub, "--help"], Path::new("."));
         assert!(o.status.success());

@@ -240,11 +240,36 @@ pub struct WorkPrecisionPoint {
     pub cost: f64,
     /// Error of the observable.
     pub error: f64,
+    /// For a run that failed: how (drawn as a cross at its cost along the
+    /// top of the chart, with this label).
+    pub failure: Option<String>,
+}
+
+/// Axis text and reference line of a work-precision chart.
+#[derive(Debug, Clone, Copy)]
+pub struct WorkPrecisionAxes<'a> {
+    /// The cost axis, with its unit.
+    pub cost: &'a str,
+    /// The error axis, with its unit.
+    pub error: &'a str,
+    /// A tolerance, drawn as a dashed horizontal line.
+    pub tolerance: Option<f64>,
+}
+
+impl Default for WorkPrecisionAxes<'_> {
+    fn default() -> Self {
+        Self {
+            cost: "time per evaluation / step [s]",
+            error: "error",
+            tolerance: None,
+        }
+    }
 }
 
 struct WorkPrecision<'a> {
     rows: &'a [WorkPrecisionPoint],
     title: &'a str,
+    axes: WorkPrecisionAxes<'a>,
 }
 
 impl Figure for WorkPrecision<'_> {
@@ -253,7 +278,18 @@ impl Figure for WorkPrecision<'_> {
         let ok: Vec<&WorkPrecisionPoint> = self
             .rows
             .iter()
-            .filter(|r| r.cost.is_finite() && r.cost > 0.0 && r.error.is_finite() && r.error > 0.0)
+            .filter(|r| {
+                r.failure.is_none()
+                    && r.cost.is_finite()
+                    && r.cost > 0.0
+                    && r.error.is_finite()
+                    && r.error > 0.0
+            })
+            .collect();
+        let failed: Vec<&WorkPrecisionPoint> = self
+            .rows
+            .iter()
+            .filter(|r| r.failure.is_some() && r.cost.is_finite() && r.cost > 0.0)
             .collect();
         let span = |v: Vec<f64>| {
             let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
@@ -264,8 +300,16 @@ impl Figure for WorkPrecision<'_> {
                 (0.1, 10.0)
             }
         };
-        let (x0, x1) = span(ok.iter().map(|r| r.cost).collect());
-        let (y0, y1) = span(ok.iter().map(|r| r.error).collect());
+        let (x0, x1) = span(ok.iter().chain(&failed).map(|r| r.cost).collect());
+        let (y0, y1) = span(
+            ok.iter()
+                .map(|r| r.error)
+                .chain(self.axes.tolerance.filter(|t| *t > 0.0))
+                .collect(),
+        );
+        // failed runs sit on a row of their own above the errors
+        let y_fail = y1;
+        let y1 = if failed.is_empty() { y1 } else { y1 * 4.0 };
         let mut chart = ChartBuilder::on(root)
             .caption(self.title, ("sans-serif", 22))
             .margin(14)
@@ -275,11 +319,13 @@ impl Figure for WorkPrecision<'_> {
             .map_err(s)?;
         chart
             .configure_mesh()
-            .x_desc("time per evaluation / step [s]")
-            .y_desc("error")
+            .x_desc(self.axes.cost)
+            .y_desc(self.axes.error)
             .label_style(("sans-serif", 14))
-            .x_label_formatter(&|v| format!("{v:.1e}"))
-            .y_label_formatter(&|v| format!("{v:.1e}"))
+            .x_labels(8)
+            .y_labels(8)
+            .x_label_formatter(&|v| format!("{v:.0e}"))
+            .y_label_formatter(&|v| format!("{v:.0e}"))
             .draw()
             .map_err(s)?;
         let mut methods: Vec<&str> = Vec::new();
@@ -307,10 +353,43 @@ impl Figure for WorkPrecision<'_> {
                 .draw_series(pts.into_iter().map(|p| Circle::new(p, 4, c.filled())))
                 .map_err(s)?;
         }
+        if let Some(tol) = self.axes.tolerance.filter(|t| *t > 0.0) {
+            let dashes = dashed((x0, x1), tol, 24);
+            chart
+                .draw_series(
+                    dashes
+                        .into_iter()
+                        .map(|seg| PathElement::new(seg, BLACK.stroke_width(1))),
+                )
+                .map_err(s)?
+                .label(format!("tolerance {tol:.0e}"))
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+        }
+        for r in &failed {
+            let i = methods
+                .iter()
+                .position(|m| *m == r.method)
+                .unwrap_or(methods.len());
+            let c = palette(i);
+            chart
+                .draw_series(std::iter::once(Cross::new(
+                    (r.cost, y_fail),
+                    7,
+                    c.stroke_width(3),
+                )))
+                .map_err(s)?;
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    format!("{}: {}", r.method, r.failure.as_deref().unwrap_or("failed")),
+                    (r.cost, y_fail * 1.3),
+                    ("sans-serif", 12).into_font().color(&c),
+                )))
+                .map_err(s)?;
+        }
         if !methods.is_empty() {
             chart
                 .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
+                .position(SeriesLabelPosition::LowerLeft)
                 .label_font(("sans-serif", 14))
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
@@ -329,7 +408,28 @@ pub fn work_precision_chart(
     title: &str,
     path_stem: &Path,
 ) -> Result<Vec<PathBuf>, AnalyzeError> {
-    save(&WorkPrecision { rows, title }, path_stem, (900, 650))
+    work_precision_chart_with(rows, title, WorkPrecisionAxes::default(), path_stem)
+}
+
+/// [`work_precision_chart`] with its axis labels and an optional tolerance
+/// line; runs with a `failure` are crosses along the top at their cost.
+pub fn work_precision_chart_with(
+    rows: &[WorkPrecisionPoint],
+    title: &str,
+    axes: WorkPrecisionAxes,
+    path_stem: &Path,
+) -> Result<Vec<PathBuf>, AnalyzeError> {
+    save(&WorkPrecision { rows, title, axes }, path_stem, (900, 650))
+}
+
+/// A horizontal dashed line at `y` across the log-scaled `[x0, x1]`, as
+/// `n` segments evenly spaced in log x.
+fn dashed((x0, x1): (f64, f64), y: f64, n: usize) -> Vec<Vec<(f64, f64)>> {
+    let (l0, l1) = (x0.ln(), x1.ln());
+    let at = |i: f64| (l0 + (l1 - l0) * i / (2 * n) as f64).exp();
+    (0..n)
+        .map(|i| vec![(at((2 * i) as f64), y), (at((2 * i + 1) as f64), y)])
+        .collect()
 }
 
 /// A labelled series of points with error bars `(x, y, error)`.

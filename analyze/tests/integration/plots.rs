@@ -13,6 +13,7 @@ fn work_precision_and_line_charts_are_written() {
                 method: m.into(),
                 cost: 1e-3 / h.powi(2),
                 error: h.powf(rate),
+                failure: None,
             });
         }
     }
@@ -21,6 +22,7 @@ fn work_precision_and_line_charts_are_written() {
         method: "k=2".into(),
         cost: 0.0,
         error: f64::NAN,
+        failure: None,
     });
     let stem = tmp.path().join("wp");
     let files = work_precision_chart(&rows, "work-precision: r_eq", &stem).unwrap();

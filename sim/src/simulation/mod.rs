@@ -56,6 +56,27 @@ pub enum SimError {
     Checkpoint(String),
 }
 
+impl SimError {
+    /// How the run failed, as a short name ([`StepError::mode`] for a
+    /// failed step; `setup`, `output` or `checkpoint` otherwise).
+    pub fn mode(&self) -> &'static str {
+        match self {
+            SimError::Setup(_) => "setup",
+            SimError::Step { error, .. } => error.mode(),
+            SimError::Write(_) => "output",
+            SimError::Checkpoint(_) => "checkpoint",
+        }
+    }
+
+    /// The simulated time of a failed step.
+    pub fn t(&self) -> Option<f64> {
+        match self {
+            SimError::Step { t, .. } => Some(*t),
+            _ => None,
+        }
+    }
+}
+
 /// How a run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Ending {

@@ -130,6 +130,29 @@ pub enum StepError {
     },
 }
 
+impl StepError {
+    /// How the step failed, as a short name for tables and charts:
+    /// `lam1 guard (node)`, `lam1 guard (quadrature point)`, `NaN`,
+    /// `closure`, `Stokes solver`, `D solver`, `contact` or `internal`.
+    pub fn mode(&self) -> &'static str {
+        match self {
+            StepError::Closure { error, .. } => match error {
+                ClosureError::NonFinite { .. } | ClosureError::NonFiniteValue { .. } => "NaN",
+                ClosureError::NegativeLam1 { .. } | ClosureError::Lam1AboveHalf { .. } => {
+                    "lam1 guard (quadrature point)"
+                }
+                _ => "closure",
+            },
+            StepError::Unphysical { lam1, .. } if lam1.is_nan() => "NaN",
+            StepError::Unphysical { .. } => "lam1 guard (node)",
+            StepError::Stokes(_) => "Stokes solver",
+            StepError::Operator(_) => "D solver",
+            StepError::Contact { .. } => "contact",
+            StepError::Length { .. } => "internal",
+        }
+    }
+}
+
 /// Physical parameters at one time (ramps already applied).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepParams {

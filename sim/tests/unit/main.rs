@@ -7,6 +7,7 @@ mod closure_alternatives;
 mod closure_bingham;
 mod closure_homogeneous;
 mod closure_quadrature;
+mod failure_modes;
 mod geometry;
 mod mesh;
 mod positivity;

@@ -173,6 +173,34 @@ fn start(args: SweepArgs) -> anyhow::Result<ExitCode> {
     execute(&plan, &file, &dir, &opts)
 }
 
+/// The flags of a command that runs a set of runs through the sweep
+/// executor and waits for them (`validate`, `study`).
+#[derive(Debug, Clone, Copy, clap::Args)]
+pub struct Runner {
+    /// Local executor: runs at once [default: the number of cores].
+    #[arg(short, long, value_name = "N")]
+    pub jobs: Option<usize>,
+    /// Where the runs execute: `local` or `slurm` (submitted, then waited
+    /// for).
+    #[arg(long, value_enum, default_value_t = Executor::Local)]
+    pub executor: Executor,
+}
+
+impl Runner {
+    /// Runs every point and waits for them (no dry run, no scripts only);
+    /// `skip_invalid` runs the valid points of a plan with invalid ones.
+    pub fn execution(self, skip_invalid: bool) -> Execution {
+        Execution {
+            executor: self.executor,
+            jobs: self.jobs,
+            emit: false,
+            wait: true,
+            dry_run: false,
+            skip_invalid,
+        }
+    }
+}
+
 /// How [`execute`] runs a plan (the flags of `activenem sweep`).
 #[derive(Debug, Clone, Copy)]
 pub struct Execution {

@@ -79,8 +79,9 @@ pub fn task(dir: &Path, name: &str) -> anyhow::Result<ExitCode> {
     };
     manifest::write_status(dir, name, &status)?;
     let start = std::time::Instant::now();
+    let mut sim_cpu = None;
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        run_point(dir, &point, resume_own)
+        run_point(dir, &point, resume_own, &mut sim_cpu)
     }))
     .unwrap_or_else(|panic| {
         let msg = panic
@@ -91,6 +92,7 @@ pub fn task(dir: &Path, name: &str) -> anyhow::Result<ExitCode> {
         Err(anyhow!("internal error (a bug, please report it): {msg}"))
     });
     status.wall_time_s = Some(start.elapsed().as_secs_f64());
+    status.sim_cpu_s = sim_cpu;
     status.finished = Some(manifest::now());
     let code = match outcome {
         Ok((Ending::Interrupted, t)) => {
@@ -114,6 +116,13 @@ pub fn task(dir: &Path, name: &str) -> anyhow::Result<ExitCode> {
         }
         Err(e) => {
             status.state = State::Failed;
+            if let Some(sim_error) = e
+                .chain()
+                .find_map(|c| c.downcast_ref::<activenem_sim::simulation::SimError>())
+            {
+                status.failure = Some(sim_error.mode().to_string());
+                status.t_reached = sim_error.t();
+            }
             status.error = Some(format!("{e:#}"));
             eprintln!("{name}: failed: {e:#}");
             ExitCode::from(1)
@@ -157,7 +166,28 @@ fn start_from(
     }
 }
 
-fn run_point(dir: &Path, point: &Point, resume_own: bool) -> anyhow::Result<(Ending, Option<f64>)> {
+/// CPU seconds this process has used so far, over all its threads: user
+/// and system time from `/proc/self/stat` (Linux; in units of `USER_HZ`,
+/// 100 per second in Linux's ABI, so to 10 ms). `None` elsewhere.
+fn process_cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // the command name (field 2) is in parentheses and may hold spaces:
+    // fields 14 and 15 (utime, stime) are the 12th and 13th after it
+    let rest = &stat[stat.rfind(')')? + 1..];
+    let mut f = rest.split_whitespace().skip(11);
+    let utime: f64 = f.next()?.parse().ok()?;
+    let stime: f64 = f.next()?.parse().ok()?;
+    Some((utime + stime) / 100.0)
+}
+
+/// Runs the point: sim, then track and analyze. `sim_cpu` receives the CPU
+/// seconds of the simulation, whether it succeeds or fails.
+fn run_point(
+    dir: &Path,
+    point: &Point,
+    resume_own: bool,
+    sim_cpu: &mut Option<f64>,
+) -> anyhow::Result<(Ending, Option<f64>)> {
     let scenario_toml = point.scenario.clone().map_err(anyhow::Error::msg)?;
     let scenario = Scenario::from_toml_str(&scenario_toml, &[])?;
     let rd = manifest::run_dir(dir, &point.name);
@@ -185,7 +215,10 @@ fn run_point(dir: &Path, point: &Point, resume_own: bool) -> anyhow::Result<(End
         },
         scenario.run.t_end
     );
-    let report = sim::simulate(scenario, &rd, rec.as_ref())?;
+    let cpu0 = process_cpu_seconds();
+    let report = sim::simulate(scenario, &rd, rec.as_ref());
+    *sim_cpu = cpu0.zip(process_cpu_seconds()).map(|(a, b)| b - a);
+    let report = report?;
     drop(rec);
     let t = Recording::open(&report.mcap)
         .ok()

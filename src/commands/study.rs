@@ -1,0 +1,556 @@
+//! `activenem study`: whole runs of a scene charted for cost against
+//! accuracy. `study precision` runs the scene over a ladder of choices
+//! (families: the mesh, the element order, the time step; each family
+//! varies one choice about the scene's own setting) and one reference run
+//! finer in all of them, as one sweep (finished runs are reused), then
+//! writes each run's cost (CPU seconds of its simulation) and the error of
+//! each observable against the reference: `precision.parquet`,
+//! `precision.md` and one work-precision chart per observable.
+
+use super::sweep::{Runner, execute};
+use activenem_analyze::validation::{OBSERVABLES, observe_run};
+use activenem_analyze::{WorkPrecisionAxes, WorkPrecisionPoint, work_precision_chart_with};
+use activenem_ground::ogrid::Resolution;
+use activenem_schemas::scenario::Scenario;
+use activenem_schemas::staged::Staged;
+use activenem_schemas::tables::{PrecisionRow, TableMeta, table_path, write_table_staged};
+use activenem_sweep::manifest::{self, State};
+use activenem_sweep::spec::{Plan, Point, SlurmSpec};
+use anyhow::{Context, bail};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Arguments of `activenem study`.
+#[derive(Debug, clap::Args)]
+pub struct StudyArgs {
+    #[command(subcommand)]
+    command: StudyCommand,
+}
+
+#[derive(Debug, clap::Subcommand)]
+enum StudyCommand {
+    /// Work against precision for whole runs: the scene over a ladder of
+    /// meshes, element orders and time steps, and a reference run finer
+    /// in all three; each run's CPU seconds against the error of each
+    /// observable (precision.parquet, precision.md, one chart per
+    /// observable; failed runs are marked with how they failed).
+    Precision(PrecisionArgs),
+}
+
+/// The families a precision study can ladder.
+const FAMILIES: [&str; 3] = ["mesh", "k", "dt"];
+
+/// Arguments of `activenem study precision`.
+#[derive(Debug, clap::Args)]
+pub struct PrecisionArgs {
+    /// The scene: a scenario file. Its own discretisation is the middle
+    /// of every family.
+    pub scenario: PathBuf,
+    /// An observable whose error is charted (repeatable): r_eq, r_o_max
+    /// (the overshoot of a fixed point), period, amplitude, settle_time,
+    /// m_o, events_per_cycle, lam1_max_end, r_o_at:T or m_o_at:T (model
+    /// time T) [default: r_eq].
+    #[arg(long = "observable", value_name = "OBS")]
+    pub observables: Vec<String>,
+    /// The families laddered, comma-separated: `mesh` (n_theta x n_r times
+    /// 2/3, 1, 4/3, 2), `k` (k - 1 to k + 1, within 2..=7), `dt` (dt times
+    /// 4, 2, 1, 1/2; 5 or 3 for the 4 where 4 dt does not divide
+    /// run.output_interval).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "LIST",
+        default_value = "mesh,k,dt"
+    )]
+    pub families: Vec<String>,
+    /// Scenario overrides for every run, e.g. `--set run.t_end=800`.
+    #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+    pub sets: Vec<String>,
+    /// A tolerance on the observable's error (same unit as the
+    /// observable, > 0): drawn on the charts, and the report names the
+    /// cheapest run within it [default: none].
+    #[arg(long, value_name = "TOL")]
+    pub tol: Option<f64>,
+    /// Only list the runs of the study and exit.
+    #[arg(long)]
+    pub list: bool,
+    /// Where and how many runs at once.
+    #[command(flatten)]
+    pub runner: Runner,
+    /// Output folder: runs under DIR/runs/<run>, the table, the report and
+    /// the charts [default: out/study/<scene name>].
+    #[arg(short, long, value_name = "DIR")]
+    pub output: Option<PathBuf>,
+}
+
+/// `activenem study ...`.
+pub fn study(args: StudyArgs) -> anyhow::Result<ExitCode> {
+    match args.command {
+        StudyCommand::Precision(a) => precision(a),
+    }
+}
+
+/// One choice of the discretisation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Choice {
+    k: usize,
+    n_theta: usize,
+    n_r: usize,
+    dt: f64,
+}
+
+impl Choice {
+    fn of(s: &Scenario) -> Self {
+        let d = &s.discretisation;
+        Self {
+            k: d.k as usize,
+            n_theta: d.n_theta as usize,
+            n_r: d.n_r as usize,
+            dt: d.dt,
+        }
+    }
+
+    /// The run folder's name.
+    fn name(&self) -> String {
+        format!("k{}_{}x{}_dt{}", self.k, self.n_theta, self.n_r, self.dt)
+    }
+
+    fn sets(&self) -> Vec<String> {
+        vec![
+            format!("discretisation.k={}", self.k),
+            format!("discretisation.n_theta={}", self.n_theta),
+            format!("discretisation.n_r={}", self.n_r),
+            format!("discretisation.dt={}", self.dt),
+        ]
+    }
+}
+
+/// A rung: a family, its setting and the choice it makes.
+#[derive(Debug, Clone)]
+struct Rung {
+    family: String,
+    label: String,
+    choice: Choice,
+}
+
+/// `n_theta` scaled by `f`, to a multiple of 4 (a quadrant of rays each).
+fn rays(n_theta: usize, f: f64) -> usize {
+    ((n_theta as f64 * f / 4.0).round() as usize).max(1) * 4
+}
+
+/// The ladder about the scene's choice `base`, and the reference: the
+/// finest rung of every family at once (k + 1, twice the elements each way,
+/// half the step), so no rung is finer than it in any choice.
+fn ladder(
+    base: Choice,
+    output_interval: f64,
+    families: &[String],
+) -> anyhow::Result<(Vec<Rung>, Rung)> {
+    let mut rungs = Vec::new();
+    for f in families {
+        match f.as_str() {
+            "mesh" => {
+                for m in [2.0 / 3.0, 1.0, 4.0 / 3.0, 2.0] {
+                    let c = Choice {
+                        n_theta: rays(base.n_theta, m),
+                        n_r: ((base.n_r as f64 * m).round() as usize).max(1),
+                        ..base
+                    };
+                    rungs.push(Rung {
+                        family: "mesh".into(),
+                        label: format!("{} x {}", c.n_theta, c.n_r),
+                        choice: c,
+                    });
+                }
+            }
+            "k" => {
+                for k in base.k.saturating_sub(1)..=base.k + 1 {
+                    if Resolution::K.contains(&k) {
+                        rungs.push(Rung {
+                            family: "k".into(),
+                            label: format!("k = {k}"),
+                            choice: Choice { k, ..base },
+                        });
+                    }
+                }
+            }
+            "dt" => {
+                // the coarsest rung: 4 dt, or 5 or 3 dt where 4 dt does not
+                // divide the output interval (a scenario rule)
+                let whole = |m: f64| {
+                    let steps = output_interval / (base.dt * m);
+                    (steps - steps.round()).abs() < 1e-9 && steps.round() >= 1.0
+                };
+                let coarse = [4.0, 5.0, 3.0].into_iter().find(|&m| whole(m));
+                for m in coarse.into_iter().chain([2.0, 1.0, 0.5]) {
+                    let dt = base.dt * m;
+                    rungs.push(Rung {
+                        family: "dt".into(),
+                        label: format!("dt = {dt}"),
+                        choice: Choice { dt, ..base },
+                    });
+                }
+            }
+            other => bail!(
+                "--families: `{other}` is not a family (allowed: {})",
+                FAMILIES.join(", ")
+            ),
+        }
+    }
+    let reference = Choice {
+        k: (base.k + 1).min(*Resolution::K.end()),
+        n_theta: base.n_theta * 2,
+        n_r: base.n_r * 2,
+        dt: base.dt / 2.0,
+    };
+    let reference = Rung {
+        family: "reference".into(),
+        label: format!(
+            "k = {}, {} x {}, dt = {}",
+            reference.k, reference.n_theta, reference.n_r, reference.dt
+        ),
+        choice: reference,
+    };
+    Ok((rungs, reference))
+}
+
+/// Checks an observable's name against what [`observe_run`] reads.
+fn check_observable(name: &str) -> anyhow::Result<()> {
+    let timed = ["r_o_at:", "m_o_at:"]
+        .iter()
+        .find_map(|p| name.strip_prefix(p));
+    match timed {
+        Some(t) if t.parse::<f64>().is_ok_and(f64::is_finite) => Ok(()),
+        Some(t) => bail!("--observable {name}: `{t}` is not a time (model time units)"),
+        None if OBSERVABLES.contains(&name) => Ok(()),
+        None => bail!(
+            "--observable {name}: not an observable (allowed: {}, r_o_at:T, m_o_at:T)",
+            OBSERVABLES.join(", ")
+        ),
+    }
+}
+
+/// `activenem study precision`.
+pub fn precision(a: PrecisionArgs) -> anyhow::Result<ExitCode> {
+    let observables = if a.observables.is_empty() {
+        vec!["r_eq".to_string()]
+    } else {
+        a.observables.clone()
+    };
+    for o in &observables {
+        check_observable(o)?;
+    }
+    if let Some(t) = a.tol
+        && !(t.is_finite() && t > 0.0)
+    {
+        bail!("--tol {t}: must be finite and > 0 (the observable's unit)");
+    }
+    let scene = super::sim::load_scenario(Some(&a.scenario), &a.sets, None)
+        .with_context(|| format!("the scene {}", a.scenario.display()))?;
+    let base = Choice::of(&scene);
+    let (rungs, reference) = ladder(base, scene.run.output_interval, &a.families)?;
+    let dir = a
+        .output
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out/study").join(&scene.name));
+    // one run per distinct choice; the reference last
+    let mut runs: Vec<Choice> = Vec::new();
+    for c in rungs.iter().chain([&reference]).map(|r| r.choice) {
+        if !runs.contains(&c) {
+            runs.push(c);
+        }
+    }
+    if a.list {
+        println!(
+            "study precision of {} ({} runs; the scene's own choice: {}):",
+            scene.name,
+            runs.len(),
+            base.name()
+        );
+        for r in rungs.iter().chain([&reference]) {
+            println!("  {:<10} {:<28} run {}", r.family, r.label, r.choice.name());
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
+    let points: Vec<Point> = runs
+        .iter()
+        .map(|c| {
+            let mut sets = a.sets.clone();
+            sets.extend(c.sets());
+            let scenario = super::sim::load_scenario(Some(&a.scenario), &sets, None)
+                .map(|s| s.to_toml())
+                .map_err(|e| format!("{e:#}"));
+            Point {
+                name: c.name(),
+                params: Vec::new(),
+                step: None,
+                chain: None,
+                prev: None,
+                scenario,
+            }
+        })
+        .collect();
+    let plan = Plan {
+        name: format!("precision_{}", scene.name),
+        keys: Vec::new(),
+        points,
+        slurm: SlurmSpec::default(),
+    };
+    // a rung the solver or the mesh cannot take is a result of the study
+    // (a failed run), not a reason to run nothing
+    let exec = a.runner.execution(true);
+    execute(&plan, &a.scenario, &dir, &exec)?;
+    if super::safety::interrupt_flag().load(std::sync::atomic::Ordering::Relaxed) {
+        eprintln!("interrupted: rerun the same command to continue (finished runs are reused)");
+        return Ok(ExitCode::from(super::safety::INTERRUPTED));
+    }
+    // the table: every rung (and the reference) times every observable
+    let mut rows = Vec::new();
+    let reference_values: Vec<Option<f64>> = observables
+        .iter()
+        .map(|o| observe(&dir, &reference.choice, o))
+        .collect::<anyhow::Result<_>>()?;
+    for r in rungs.iter().chain([&reference]) {
+        let st = manifest::read_status(&dir, &r.choice.name());
+        for (o, reference_value) in observables.iter().zip(&reference_values) {
+            let value = observe(&dir, &r.choice, o)?;
+            rows.push(PrecisionRow {
+                family: r.family.clone(),
+                rung: r.label.clone(),
+                run: r.choice.name(),
+                k: r.choice.k as u32,
+                n_theta: r.choice.n_theta as u32,
+                n_r: r.choice.n_r as u32,
+                dt: r.choice.dt,
+                state: st.state.as_str().to_string(),
+                failure: if st.state == State::Failed {
+                    Some(st.failure.clone().unwrap_or_else(|| "failed".into()))
+                } else {
+                    None
+                },
+                t_reached: st.t_reached,
+                sim_cpu_s: st.sim_cpu_s,
+                wall_s: st.wall_time_s,
+                observable: o.clone(),
+                value,
+                reference: *reference_value,
+                error: value.zip(*reference_value).map(|(v, r)| (v - r).abs()),
+            });
+        }
+    }
+    let mut staged = Staged::new();
+    let parquet = table_path::<PrecisionRow>(&dir);
+    let mut meta = TableMeta::new(scene.to_toml(), String::new());
+    meta.extra.push(("study".into(), "precision".into()));
+    write_table_staged(&mut staged, &parquet, &rows, &meta)?;
+    let mut charts = Vec::new();
+    for o in &observables {
+        let points: Vec<WorkPrecisionPoint> = rows
+            .iter()
+            .filter(|r| &r.observable == o && r.family != "reference")
+            .filter_map(|r| {
+                Some(WorkPrecisionPoint {
+                    method: r.family.clone(),
+                    cost: r.sim_cpu_s?,
+                    error: r.error.unwrap_or(f64::NAN),
+                    failure: r.failure.clone(),
+                })
+            })
+            .collect();
+        let stem = dir.join(format!("precision_{}", o.replace(':', "_")));
+        let files = work_precision_chart_with(
+            &points,
+            &format!("{}: |{o} - reference| against cost", scene.name),
+            WorkPrecisionAxes {
+                cost: "CPU time of the simulation [s]",
+                error: &format!("|{o} - {o}_reference|"),
+                tolerance: a.tol,
+            },
+            &stem,
+        )?;
+        charts.extend(files);
+    }
+    let md = dir.join("precision.md");
+    staged.write(
+        &md,
+        report(&scene, &a, &observables, &rows, &reference).as_bytes(),
+    )?;
+    staged
+        .commit()
+        .map_err(|(p, e)| anyhow::anyhow!("{}: {e}", p.display()))?;
+    let failed = rows
+        .iter()
+        .filter(|r| r.state == "failed" && r.observable == observables[0])
+        .count();
+    println!(
+        "study precision of {}: {} runs ({failed} failed); reference {}",
+        scene.name,
+        runs.len(),
+        reference.label
+    );
+    println!("table: {}\nreport: {}", parquet.display(), md.display());
+    for c in charts
+        .iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "png"))
+    {
+        println!("chart: {}", c.display());
+    }
+    if reference_values.iter().any(Option::is_none) {
+        eprintln!(
+            "the reference run ({}) has no value of every observable: see {}",
+            reference.label,
+            manifest::run_dir(&dir, &reference.choice.name())
+                .join("sweep.log")
+                .display()
+        );
+        return Ok(ExitCode::from(1));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The observable of a finished run, `None` for a run not done or without
+/// the value.
+fn observe(dir: &Path, c: &Choice, o: &str) -> anyhow::Result<Option<f64>> {
+    let name = c.name();
+    if manifest::read_status(dir, &name).state != State::Done {
+        return Ok(None);
+    }
+    Ok(observe_run(o, &manifest::run_dir(dir, &name))?.value)
+}
+
+fn fmt(v: Option<f64>, digits: usize) -> String {
+    v.map_or("–".into(), |v| format!("{v:.digits$}"))
+}
+
+fn sci(v: Option<f64>) -> String {
+    v.map_or("–".into(), |v| format!("{v:.2e}"))
+}
+
+/// `precision.md`: the table per observable, the cheapest run within the
+/// tolerance, and the charts.
+fn report(
+    scene: &Scenario,
+    a: &PrecisionArgs,
+    observables: &[String],
+    rows: &[PrecisionRow],
+    reference: &Rung,
+) -> String {
+    let mut s = format!(
+        "# Work against precision: {}\n\nWritten by `activenem study precision {}`. \
+         Each family varies one choice about the scene's own ({}); the reference is {}. \
+         Cost is the CPU seconds of each run's simulation (all threads; tracking and \
+         analysis left out); the error is |value - reference|.\n",
+        scene.name,
+        a.scenario.display(),
+        Choice::of(scene).name(),
+        reference.label
+    );
+    for o in observables {
+        s.push_str(&format!(
+            "\n## {o}\n\n| family | rung | state | t reached | CPU s | {o} | error |\n|---|---|---|---|---|---|---|\n"
+        ));
+        for r in rows.iter().filter(|r| &r.observable == o) {
+            let state = match &r.failure {
+                Some(f) => format!("failed: {f}"),
+                None => r.state.clone(),
+            };
+            s.push_str(&format!(
+                "| {} | {} | {state} | {} | {} | {} | {} |\n",
+                r.family,
+                r.rung,
+                fmt(r.t_reached, 1),
+                fmt(r.sim_cpu_s, 2),
+                fmt(r.value, 6),
+                sci(r.error)
+            ));
+        }
+        if let Some(tol) = a.tol {
+            let best = rows
+                .iter()
+                .filter(|r| &r.observable == o && r.family != "reference")
+                .filter(|r| r.error.is_some_and(|e| e <= tol) && r.sim_cpu_s.is_some())
+                .min_by(|x, y| x.sim_cpu_s.unwrap().total_cmp(&y.sim_cpu_s.unwrap()));
+            s.push_str(&match best {
+                Some(b) => format!(
+                    "\nThe cheapest run within {tol:e} of the reference: {} ({} s, error {}).\n",
+                    b.run,
+                    fmt(b.sim_cpu_s, 2),
+                    sci(b.error)
+                ),
+                None => format!("\nNo run of the ladder is within {tol:e} of the reference.\n"),
+            });
+        }
+        s.push_str(&format!(
+            "\n![{o}](precision_{}.png)\n",
+            o.replace(':', "_")
+        ));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_ladder_brackets_the_scene_and_refines_every_choice() {
+        let base = Choice {
+            k: 3,
+            n_theta: 24,
+            n_r: 4,
+            dt: 0.1,
+        };
+        let fams: Vec<String> = FAMILIES.iter().map(|s| s.to_string()).collect();
+        let (rungs, reference) = ladder(base, 1.0, &fams).unwrap();
+        let of = |f: &str| -> Vec<Choice> {
+            rungs
+                .iter()
+                .filter(|r| r.family == f)
+                .map(|r| r.choice)
+                .collect()
+        };
+        let mesh: Vec<(usize, usize)> = of("mesh").iter().map(|c| (c.n_theta, c.n_r)).collect();
+        assert_eq!(mesh, [(16, 3), (24, 4), (32, 5), (48, 8)]);
+        let ks: Vec<usize> = of("k").iter().map(|c| c.k).collect();
+        assert_eq!(ks, [2, 3, 4]);
+        let dts: Vec<f64> = of("dt").iter().map(|c| c.dt).collect();
+        assert_eq!(dts, [0.5, 0.2, 0.1, 0.05]);
+        // 4 dt = 0.08 divides the output interval 1
+        let (r02, _) = ladder(Choice { dt: 0.02, ..base }, 1.0, &fams).unwrap();
+        let coarsest = r02.iter().find(|r| r.family == "dt").unwrap().choice.dt;
+        assert!((coarsest - 0.08).abs() < 1e-15, "{coarsest}");
+        // every family holds the scene's own choice once
+        for f in FAMILIES {
+            assert_eq!(of(f).iter().filter(|c| **c == base).count(), 1, "{f}");
+        }
+        assert_eq!(
+            reference.choice,
+            Choice {
+                k: 4,
+                n_theta: 48,
+                n_r: 8,
+                dt: 0.05
+            }
+        );
+        assert_eq!(base.name(), "k3_24x4_dt0.1");
+        let err = ladder(base, 1.0, &["grading".to_string()]).unwrap_err();
+        assert!(
+            err.to_string().contains("`grading` is not a family"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn observables_are_checked_by_name() {
+        for ok in ["r_eq", "r_o_max", "r_o_at:40", "m_o_at:1e3"] {
+            check_observable(ok).unwrap();
+        }
+        let e = check_observable("r_equilibrium").unwrap_err().to_string();
+        assert!(
+            e.contains("r_equilibrium") && e.contains("allowed: r_eq"),
+            "{e}"
+        );
+        let e = check_observable("r_o_at:soon").unwrap_err().to_string();
+        assert!(e.contains("`soon` is not a time"), "{e}");
+    }
+}

@@ -1,0 +1,148 @@
+//! `activenem study precision` on the smoke fixed point: the time-step
+//! family about dt = 0.125 (0.5, 0.25, 0.125, 0.0625) and a reference finer
+//! in everything, to t = 20. The coarsest rung leaves the physical set at
+//! t = 16 (measured with `activenem sim`), so the study charts a failure.
+
+use super::{activenem, scenarios, stderr};
+use activenem_schemas::tables::{ObjectRow, PrecisionRow, read_table};
+
+/// Every rung is a row per observable with its cost and its error against
+/// the reference run's value; the failed rung says how and when it failed;
+/// a rerun reuses the finished runs and writes the same table; a family that does
+/// not exist is refused by name.
+#[test]
+fn study_precision_charts_each_run_against_the_reference() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("study");
+    let scene = scenarios().join("circle_fixed_point_smoke.toml");
+    let args = [
+        "study",
+        "precision",
+        scene.to_str().unwrap(),
+        "--families",
+        "dt",
+        "--set",
+        "discretisation.dt=0.125",
+        "--set",
+        "run.t_end=20",
+        "--set",
+        "run.checkpoint_interval=10",
+        "--observable",
+        "r_o_at:20",
+        "--observable",
+        "r_o_max",
+        "--tol",
+        "1e-3",
+        "-j",
+        "1",
+        "-o",
+        out.to_str().unwrap(),
+    ];
+    let o = activenem(&args, dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (rows, _) = read_table::<PrecisionRow>(&out.join("precision.parquet")).unwrap();
+    let rungs: Vec<(&str, &str, f64)> = rows
+        .iter()
+        .filter(|r| r.observable == "r_o_at:20")
+        .map(|r| (r.family.as_str(), r.run.as_str(), r.dt))
+        .collect();
+    assert_eq!(
+        rungs,
+        [
+            ("dt", "k2_12x2_dt0.5", 0.5),
+            ("dt", "k2_12x2_dt0.25", 0.25),
+            ("dt", "k2_12x2_dt0.125", 0.125),
+            ("dt", "k2_12x2_dt0.0625", 0.0625),
+            ("reference", "k3_24x4_dt0.0625", 0.0625),
+        ]
+    );
+    assert_eq!(rows.len(), 10);
+    let coarse = &rows[0];
+    assert_eq!(coarse.state, "failed");
+    assert_eq!(coarse.failure.as_deref(), Some("lam1 guard (node)"));
+    assert_eq!(coarse.t_reached, Some(16.0));
+    assert_eq!((coarse.value, coarse.error), (None, None));
+    for r in &rows {
+        assert!(r.sim_cpu_s.is_some_and(|c| c >= 0.0), "{r:?}");
+        assert!(r.wall_s.is_some_and(|w| w > 0.0), "{r:?}");
+        if r.state != "done" {
+            continue;
+        }
+        let (objects, _) =
+            read_table::<ObjectRow>(&out.join("runs").join(&r.run).join("object.parquet")).unwrap();
+        // the values are the runs' own
+        let value = if r.observable == "r_o_max" {
+            objects.iter().map(|o| o.r).fold(f64::MIN, f64::max)
+        } else {
+            // the frame nearest t = 20
+            objects
+                .iter()
+                .min_by(|a, b| (a.t - 20.0).abs().total_cmp(&(b.t - 20.0).abs()))
+                .unwrap()
+                .r
+        };
+        assert_eq!(r.value, Some(value), "{r:?}");
+        let reference = rows
+            .iter()
+            .find(|x| x.family == "reference" && x.observable == r.observable)
+            .unwrap()
+            .value
+            .unwrap();
+        assert_eq!(r.reference, Some(reference));
+        assert_eq!(r.error, Some((value - reference).abs()));
+    }
+    // k = 2 on 12 x 2 against k = 3 on 24 x 4: the spatial error (4.4e-4
+    // in r_o at t = 20) bounds what a smaller dt can buy
+    let errs: Vec<f64> = rows
+        .iter()
+        .filter(|r| r.observable == "r_o_at:20" && r.family == "dt")
+        .skip(1)
+        .map(|r| r.error.unwrap())
+        .collect();
+    assert!(errs.windows(2).all(|w| w[1] < w[0]), "{errs:?}");
+    assert!(errs[2] > 0.9 * errs[0], "{errs:?}");
+    for f in [
+        "precision_r_o_at_20.png",
+        "precision_r_o_at_20.svg",
+        "precision_r_o_max.png",
+    ] {
+        assert!(std::fs::metadata(out.join(f)).unwrap().len() > 1000, "{f}");
+    }
+    let md = std::fs::read_to_string(out.join("precision.md")).unwrap();
+    assert!(md.contains("failed: lam1 guard (node)"), "{md}");
+    assert!(
+        md.contains("The cheapest run within 1e-3 of the reference: k2_12x2_dt0.25"),
+        "{md}"
+    );
+    // a rerun reuses every run
+    let o = activenem(&args, dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("4 already done"), "{stdout}");
+    let (again, _) = read_table::<PrecisionRow>(&out.join("precision.parquet")).unwrap();
+    // (the failed rung is tried again, at a new cost)
+    let key = |r: &PrecisionRow| (r.run.clone(), r.observable.clone(), r.value, r.error);
+    assert_eq!(
+        again.iter().map(key).collect::<Vec<_>>(),
+        rows.iter().map(key).collect::<Vec<_>>()
+    );
+    assert_eq!(again[2..], rows[2..]);
+    // bad input names the flag and the allowed values
+    let o = activenem(
+        &[
+            "study",
+            "precision",
+            scene.to_str().unwrap(),
+            "--families",
+            "grading",
+            "--list",
+        ],
+        dir.path(),
+    );
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("`grading` is not a family (allowed: mesh, k, dt)"),
+        "{}",
+        stderr(&o)
+    );
+}
