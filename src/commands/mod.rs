@@ -165,7 +165,7 @@ enum Command {
     Validate(validate::ValidateArgs),
     /// Studies over whole runs of a scene: `study precision` charts each
     /// run's cost against the error of an observable over a ladder of
-    /// meshes, element orders and time steps.
+    /// meshes, element orders, time steps and closures.
     Study(study::StudyArgs),
 }
 

@@ -1,8 +1,8 @@
 //! `activenem study`: whole runs of a scene charted for cost against
 //! accuracy. `study precision` runs the scene over a ladder of choices
-//! (families: the mesh, the element order, the time step; each family
-//! varies one choice about the scene's own setting) and one reference run
-//! finer in all of them, as one sweep (finished runs are reused), then
+//! (families: the mesh, the element order, the time step, the closure;
+//! each family varies one choice about the scene's own setting) and one
+//! reference run, the finest rung of every family at once, as one sweep (finished runs are reused), then
 //! writes each run's cost (CPU seconds of its simulation) and the error of
 //! each observable against the reference: `precision.parquet`,
 //! `precision.md` and one work-precision chart per observable.
@@ -11,7 +11,7 @@ use super::sweep::{Runner, execute};
 use activenem_analyze::validation::{OBSERVABLES, observe_run};
 use activenem_analyze::{WorkPrecisionAxes, WorkPrecisionPoint, work_precision_chart_with};
 use activenem_ground::ogrid::Resolution;
-use activenem_schemas::scenario::Scenario;
+use activenem_schemas::scenario::{ClosureModel, Scenario};
 use activenem_schemas::staged::Staged;
 use activenem_schemas::tables::{PrecisionRow, TableMeta, table_path, write_table_staged};
 use activenem_sweep::manifest::{self, State};
@@ -30,15 +30,15 @@ pub struct StudyArgs {
 #[derive(Debug, clap::Subcommand)]
 enum StudyCommand {
     /// Work against precision for whole runs: the scene over a ladder of
-    /// meshes, element orders and time steps, and a reference run finer
-    /// in all three; each run's CPU seconds against the error of each
+    /// meshes, element orders, time steps and closures, and a reference
+    /// run finest in all; each run's CPU seconds against the error of each
     /// observable (precision.parquet, precision.md, one chart per
     /// observable; failed runs are marked with how they failed).
     Precision(PrecisionArgs),
 }
 
 /// The families a precision study can ladder.
-const FAMILIES: [&str; 3] = ["mesh", "k", "dt"];
+const FAMILIES: [&str; 4] = ["mesh", "k", "dt", "closure"];
 
 /// Arguments of `activenem study precision`.
 #[derive(Debug, clap::Args)]
@@ -55,12 +55,13 @@ pub struct PrecisionArgs {
     /// The families laddered, comma-separated: `mesh` (n_theta x n_r times
     /// 2/3, 1, 4/3, 2), `k` (k - 1 to k + 1, within 2..=7), `dt` (dt times
     /// 4, 2, 1, 1/2; 5 or 3 for the 4 where 4 dt does not divide
-    /// run.output_interval).
+    /// run.output_interval), `closure` (physics.closure: bingham,
+    /// fitted-12, fitted-6, quadratic).
     #[arg(
         long,
         value_delimiter = ',',
         value_name = "LIST",
-        default_value = "mesh,k,dt"
+        default_value = "mesh,k,dt,closure"
     )]
     pub families: Vec<String>,
     /// Scenario overrides for every run, e.g. `--set run.t_end=800`.
@@ -97,6 +98,7 @@ struct Choice {
     n_theta: usize,
     n_r: usize,
     dt: f64,
+    closure: ClosureModel,
 }
 
 impl Choice {
@@ -107,12 +109,21 @@ impl Choice {
             n_theta: d.n_theta as usize,
             n_r: d.n_r as usize,
             dt: d.dt,
+            closure: s.physics.closure,
         }
     }
 
-    /// The run folder's name.
+    /// The run folder's name (the closure named when it is not the exact
+    /// one).
     fn name(&self) -> String {
-        format!("k{}_{}x{}_dt{}", self.k, self.n_theta, self.n_r, self.dt)
+        let closure = match self.closure {
+            ClosureModel::Bingham => String::new(),
+            other => format!("_{}", other.name()),
+        };
+        format!(
+            "k{}_{}x{}_dt{}{closure}",
+            self.k, self.n_theta, self.n_r, self.dt
+        )
     }
 
     fn sets(&self) -> Vec<String> {
@@ -121,6 +132,7 @@ impl Choice {
             format!("discretisation.n_theta={}", self.n_theta),
             format!("discretisation.n_r={}", self.n_r),
             format!("discretisation.dt={}", self.dt),
+            format!("physics.closure=\"{}\"", self.closure.name()),
         ]
     }
 }
@@ -191,6 +203,15 @@ fn ladder(
                     });
                 }
             }
+            "closure" => {
+                for closure in ClosureModel::ALL {
+                    rungs.push(Rung {
+                        family: "closure".into(),
+                        label: closure.name().into(),
+                        choice: Choice { closure, ..base },
+                    });
+                }
+            }
             other => bail!(
                 "--families: `{other}` is not a family (allowed: {})",
                 FAMILIES.join(", ")
@@ -202,12 +223,17 @@ fn ladder(
         n_theta: base.n_theta * 2,
         n_r: base.n_r * 2,
         dt: base.dt / 2.0,
+        closure: ClosureModel::Bingham,
     };
     let reference = Rung {
         family: "reference".into(),
         label: format!(
-            "k = {}, {} x {}, dt = {}",
-            reference.k, reference.n_theta, reference.n_r, reference.dt
+            "k = {}, {} x {}, dt = {}, {}",
+            reference.k,
+            reference.n_theta,
+            reference.n_r,
+            reference.dt,
+            reference.closure.name()
         ),
         choice: reference,
     };
@@ -499,6 +525,7 @@ mod tests {
             n_theta: 24,
             n_r: 4,
             dt: 0.1,
+            closure: ClosureModel::Bingham,
         };
         let fams: Vec<String> = FAMILIES.iter().map(|s| s.to_string()).collect();
         let (rungs, reference) = ladder(base, 1.0, &fams).unwrap();
@@ -515,10 +542,11 @@ mod tests {
         assert_eq!(ks, [2, 3, 4]);
         let dts: Vec<f64> = of("dt").iter().map(|c| c.dt).collect();
         assert_eq!(dts, [0.5, 0.2, 0.1, 0.05]);
-        // 4 dt = 0.08 divides the output interval 1
+        // from dt = 0.02, 4 dt = 0.08 is 12.5 steps per output interval of
+        // 1: the coarsest rung is 5 dt
         let (r02, _) = ladder(Choice { dt: 0.02, ..base }, 1.0, &fams).unwrap();
         let coarsest = r02.iter().find(|r| r.family == "dt").unwrap().choice.dt;
-        assert!((coarsest - 0.08).abs() < 1e-15, "{coarsest}");
+        assert!((coarsest - 0.1).abs() < 1e-15, "{coarsest}");
         // every family holds the scene's own choice once
         for f in FAMILIES {
             assert_eq!(of(f).iter().filter(|c| **c == base).count(), 1, "{f}");
@@ -529,8 +557,19 @@ mod tests {
                 k: 4,
                 n_theta: 48,
                 n_r: 8,
-                dt: 0.05
+                dt: 0.05,
+                closure: ClosureModel::Bingham,
             }
+        );
+        let closures: Vec<String> = of("closure").iter().map(Choice::name).collect();
+        assert_eq!(
+            closures,
+            [
+                "k3_24x4_dt0.1",
+                "k3_24x4_dt0.1_fitted-12",
+                "k3_24x4_dt0.1_fitted-6",
+                "k3_24x4_dt0.1_quadratic"
+            ]
         );
         assert_eq!(base.name(), "k3_24x4_dt0.1");
         let err = ladder(base, 1.0, &["grading".to_string()]).unwrap_err();

@@ -162,9 +162,21 @@ pub fn is_done(sweep_dir: &Path, p: &Point) -> bool {
     read_status(sweep_dir, &p.name).state == State::Done
         && match &p.scenario {
             Ok(s) => std::fs::read_to_string(run_dir(sweep_dir, &p.name).join("scenario.toml"))
-                .is_ok_and(|t| &t == s),
+                .is_ok_and(|t| same_scenario(&t, s)),
             Err(_) => false,
         }
+}
+
+/// Whether two resolved scenarios are the same run: the same text, or the
+/// same scenario once parsed (a run recorded before a key with a default
+/// was added reads with that default, which is what it ran with).
+fn same_scenario(a: &str, b: &str) -> bool {
+    use activenem_schemas::scenario::Scenario;
+    a == b
+        || matches!(
+            (Scenario::from_toml_str(a, &[]), Scenario::from_toml_str(b, &[])),
+            (Ok(x), Ok(y)) if x == y
+        )
 }
 
 /// The manifest's path.
@@ -372,4 +384,29 @@ pub fn rebuild(sweep_dir: &Path, plan: &Plan) -> anyhow::Result<Vec<Status>> {
     written?;
     drop(lock);
     Ok(statuses)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::same_scenario;
+    use activenem_schemas::scenario::Scenario;
+
+    /// A run recorded before `physics.closure` existed (its scenario.toml
+    /// has no such key) is the same run as one resolved now with the
+    /// default; a changed value is another run.
+    #[test]
+    fn a_key_added_with_its_default_keeps_finished_runs_finished() {
+        let now = Scenario::default().to_toml();
+        assert!(now.contains("closure = \"bingham\""), "{now}");
+        let before: String = now
+            .lines()
+            .filter(|l| *l != "closure = \"bingham\"")
+            .map(|l| format!("{l}\n"))
+            .collect();
+        assert_ne!(before, now);
+        assert!(same_scenario(&before, &now));
+        let other = now.replace("closure = \"bingham\"", "closure = \"fitted-6\"");
+        assert!(!same_scenario(&before, &other));
+        assert!(!same_scenario("not toml", &now));
+    }
 }

@@ -141,7 +141,7 @@ fn study_precision_charts_each_run_against_the_reference() {
     );
     assert!(!o.status.success());
     assert!(
-        stderr(&o).contains("`grading` is not a family (allowed: mesh, k, dt)"),
+        stderr(&o).contains("`grading` is not a family (allowed: mesh, k, dt, closure)"),
         "{}",
         stderr(&o)
     );

@@ -31,7 +31,10 @@ const SECTIONS: &[(&str, &[&str])] = &[
             "object_centre",
         ],
     ),
-    ("physics", &["alpha", "beta", "zeta", "d_t", "d_r", "ramp"]),
+    (
+        "physics",
+        &["alpha", "beta", "zeta", "d_t", "d_r", "closure", "ramp"],
+    ),
     ("physics.ramp", &["alpha", "zeta", "d_t"]),
     ("physics.ramp.*", &["to", "t_start", "t_end"]),
     ("object", &["fixed", "u_x", "u_y", "omega"]),

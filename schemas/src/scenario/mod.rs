@@ -230,6 +230,9 @@ pub struct Physics {
     pub d_t: f64,
     /// Rotational diffusion d_R.
     pub d_r: f64,
+    /// The closure of the fourth moment `S` (docs/model.md): the paper's
+    /// exact Bingham closure, or an approximation of it.
+    pub closure: ClosureModel,
     /// Optional linear ramps of alpha, zeta, d_t.
     #[serde(skip_serializing_if = "Ramps::is_empty")]
     pub ramp: Ramps,
@@ -243,7 +246,47 @@ impl Default for Physics {
             zeta: 0.7,
             d_t: 0.01,
             d_r: 0.02,
+            closure: ClosureModel::Bingham,
             ramp: Ramps::default(),
+        }
+    }
+}
+
+/// `physics.closure`: which closure gives `S` from `D` at the quadrature
+/// points (`discretisation.solver.closure` is how the exact one is solved).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum ClosureModel {
+    /// The exact Bingham closure (the paper's).
+    #[default]
+    #[serde(rename = "bingham")]
+    Bingham,
+    /// A degree-12 polynomial fit of it (eigenframe error below 5e-5).
+    #[serde(rename = "fitted-12")]
+    Fitted12,
+    /// A degree-6 polynomial fit of it (eigenframe error below 4e-4).
+    #[serde(rename = "fitted-6")]
+    Fitted6,
+    /// `S = D D`, exact only for a perfectly aligned D.
+    #[serde(rename = "quadratic")]
+    Quadratic,
+}
+
+impl ClosureModel {
+    /// Every model, as `physics.closure` names them.
+    pub const ALL: [ClosureModel; 4] = [
+        ClosureModel::Bingham,
+        ClosureModel::Fitted12,
+        ClosureModel::Fitted6,
+        ClosureModel::Quadratic,
+    ];
+
+    /// The name in a scenario file.
+    pub fn name(self) -> &'static str {
+        match self {
+            ClosureModel::Bingham => "bingham",
+            ClosureModel::Fitted12 => "fitted-12",
+            ClosureModel::Fitted6 => "fitted-6",
+            ClosureModel::Quadratic => "quadratic",
         }
     }
 }

@@ -630,6 +630,53 @@ impl Closure for Fitted {
     }
 }
 
+/// The closure a run evaluates at its quadrature points
+/// (`physics.closure`): one of the closures above, dispatched per point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ModelClosure {
+    /// The exact Bingham closure.
+    Bingham(Bingham),
+    /// A polynomial fit of it.
+    Fitted(Fitted),
+    /// `S = D D`.
+    Quadratic(Quadratic),
+}
+
+impl ModelClosure {
+    /// The closure of `model`, the exact one solved by `solver`.
+    pub fn of(model: activenem_schemas::scenario::ClosureModel, solver: Solver) -> Self {
+        use activenem_schemas::scenario::ClosureModel as M;
+        match model {
+            M::Bingham => ModelClosure::Bingham(Bingham::with_params(BinghamParams {
+                solver,
+                ..BinghamParams::default()
+            })),
+            M::Fitted12 => ModelClosure::Fitted(Fitted::new(FitDegree::D12)),
+            M::Fitted6 => ModelClosure::Fitted(Fitted::new(FitDegree::D6)),
+            M::Quadratic => ModelClosure::Quadratic(Quadratic::default()),
+        }
+    }
+}
+
+impl Closure for ModelClosure {
+    fn name(&self) -> &'static str {
+        match self {
+            ModelClosure::Bingham(c) => c.name(),
+            ModelClosure::Fitted(c) => c.name(),
+            ModelClosure::Quadratic(c) => c.name(),
+        }
+    }
+
+    #[inline]
+    fn eval(&self, d11: f64, d12: f64, b_warm: f64) -> Result<Moment, ClosureError> {
+        match self {
+            ModelClosure::Bingham(c) => c.eval(d11, d12, b_warm),
+            ModelClosure::Fitted(c) => c.eval(d11, d12, b_warm),
+            ModelClosure::Quadratic(c) => c.eval(d11, d12, b_warm),
+        }
+    }
+}
+
 /// The closures by name, for the CLI and the bench table.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ClosureKind {

@@ -249,7 +249,10 @@ impl Simulation {
             Dof::Prescribed(v) => RigidDof::Prescribed(v),
         });
         let dt = scenario.discretisation.dt;
-        let solver = SolverParams::from(&scenario.discretisation.solver);
+        let solver = SolverParams {
+            model: scenario.physics.closure,
+            ..SolverParams::from(&scenario.discretisation.solver)
+        };
         let stepper = Stepper::new(mesh, x_o, d, dt, rigid, scenario.run.stop.min_gap, &solver)
             .map_err(|e| SimError::Setup(e.to_string()))?;
         let r = &scenario.run;

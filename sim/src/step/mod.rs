@@ -13,7 +13,7 @@ mod solver;
 
 pub use solver::{DReuse, SolverParams};
 
-use crate::closure::{Bingham, BinghamParams, ClosureError};
+use crate::closure::{ClosureError, ModelClosure};
 use crate::geometry::Vec2;
 use crate::linalg::extrapolate;
 use crate::mesh::Mesh;
@@ -314,7 +314,7 @@ fn lap(t0: &mut Instant) -> f64 {
 /// The coupled solver. See the module docs.
 pub struct Stepper {
     mesh: Mesh,
-    closure: Bingham,
+    closure: ModelClosure,
     /// The Stokes solver (exposed for its velocity and pressure).
     pub stokes: StokesSolver,
     op: DOperator,
@@ -488,10 +488,7 @@ impl Stepper {
         let n_el = mesh.n_elements();
         let nb = op.tab.nb();
         Ok(Self {
-            closure: Bingham::with_params(BinghamParams {
-                solver: solver.closure,
-                ..BinghamParams::default()
-            }),
+            closure: ModelClosure::of(solver.model, solver.closure),
             stokes,
             op,
             geom,

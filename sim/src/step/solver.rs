@@ -8,7 +8,9 @@
 use crate::closure::Solver;
 use crate::nematic::Dips;
 use crate::stokes::Reuse;
-use activenem_schemas::scenario::{ClosureMethod, DipTreatment, Factorization, SolverSettings};
+use activenem_schemas::scenario::{
+    ClosureMethod, ClosureModel, DipTreatment, Factorization, SolverSettings,
+};
 use faer::sparse::linalg::SupernodalThreshold;
 
 /// Reuse of an older D factorization as the PCG preconditioner.
@@ -38,7 +40,9 @@ impl Default for DReuse {
 /// The solver settings the stepper uses.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SolverParams {
-    /// The closure's per-point method.
+    /// The closure (`physics.closure`).
+    pub model: ClosureModel,
+    /// The exact closure's per-point method.
     pub closure: Solver,
     /// Stokes: reuse of an older factorization (`None`: factor every step).
     pub stokes_reuse: Option<Reuse>,
@@ -84,6 +88,7 @@ impl From<&SolverSettings> for SolverParams {
             Factorization::Auto => (SupernodalThreshold::AUTO, SupernodalThreshold::AUTO),
         };
         Self {
+            model: ClosureModel::Bingham,
             closure: match s.closure {
                 ClosureMethod::Halley => Solver::Halley,
                 ClosureMethod::Newton => Solver::Newton,

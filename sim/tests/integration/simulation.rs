@@ -437,3 +437,42 @@ fn reused_factorizations_follow_fresh_ones_at_every_step() {
     assert!(dx < 1e-9, "object centre differs by {dx:.2e}");
     assert!(dd < 1e-8, "D differs by {dd:.2e}");
 }
+
+/// `physics.closure` chooses the closure the run evaluates: the fits of the
+/// Bingham closure follow the exact one to within their stated error
+/// bounds (the degree-12 fit closer than the degree-6 one), and S = D D,
+/// which is exact only for perfectly aligned D, departs the most. On the
+/// coarse scene (lam1 = 0.2 start, t = 1) the largest change of a nodal D
+/// component was 1.1e-5 (fitted-12), 1.5e-4 (fitted-6) and 3.4e-2
+/// (quadratic); of r_o, 3.0e-8, 2.1e-7 and 2.3e-5.
+#[test]
+fn the_closure_model_is_a_scenario_parameter() {
+    use activenem_sim::closure::Fitted;
+    let last = |model: &str| {
+        let (mem, ending) = run(coarse(&[&format!("physics.closure=\"{model}\"")]));
+        assert_eq!(ending, Ending::EndTime, "{model}");
+        let store = mem.store.lock().unwrap();
+        let f = store.frames.last().unwrap().clone();
+        (f, *store.objects.last().unwrap())
+    };
+    let (exact, exact_object) = last("bingham");
+    let change = |model: &str| {
+        let (f, o) = last(model);
+        let dd = f
+            .d11
+            .iter()
+            .zip(&exact.d11)
+            .chain(f.d12.iter().zip(&exact.d12))
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        let dr = (o.x_o.hypot(o.y_o) - exact_object.x_o.hypot(exact_object.y_o)).abs();
+        (dd, dr)
+    };
+    let (f12, f6, quadratic) = (change("fitted-12"), change("fitted-6"), change("quadratic"));
+    eprintln!(
+        "max |D - D_bingham| and |r_o - r_o,bingham| at t = 1: fitted-12 {f12:?}, fitted-6 {f6:?}, quadratic {quadratic:?}"
+    );
+    assert!(f12.0 > 0.0 && f12.0 < Fitted::ERROR_BOUND_12, "{f12:?}");
+    assert!(f6.0 > f12.0 && f6.0 < Fitted::ERROR_BOUND_6, "{f6:?}");
+    assert!(quadratic.0 > 10.0 * f6.0, "{quadratic:?}");
+}
