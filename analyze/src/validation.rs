@@ -168,18 +168,21 @@ pub const OBSERVABLES: [&str; 10] = [
     "lam1_max_end",
 ];
 
+/// The observables read at a time: `r_o_at:T`, `m_o_at:T`, `u_max_at:T`.
+pub const TIMED: [&str; 3] = ["r_o_at:", "m_o_at:", "u_max_at:"];
+
 /// Observable `name` of the run folder `dir`, from its `summary` table
 /// (its last row: the window that ends the run; the outcome's numbers: `r_eq` with its drift, `m_o`, `settle_time`,
 /// `period` and `amplitude` with their spread over settled cycles,
 /// `events_per_cycle`, `limit_cycle` and `fixed_point`: 1 if the run is
 /// labelled so, else 0) and its `object` table (`r_o_max`: the largest r_o of
 /// the run, `lam1_max_end`: the largest lam1 of its last frame, `r_o_at:T`:
-/// r_o at the frame nearest time T, within 1, and `m_o_at:T` its m_o).
+/// r_o at the frame nearest time T, within 1, `m_o_at:T` its m_o and
+/// `u_max_at:T` its largest fluid speed).
 pub fn observe_run(name: &str, dir: &Path) -> Result<Observed, AnalyzeError> {
-    if let Some((what, t)) = name
-        .strip_prefix("r_o_at:")
-        .map(|t| ("r", t))
-        .or_else(|| name.strip_prefix("m_o_at:").map(|t| ("m_o", t)))
+    if let Some((what, t)) = TIMED
+        .iter()
+        .find_map(|p| name.strip_prefix(p).map(|t| (*p, t)))
     {
         let t: f64 = t.parse().map_err(|_| {
             AnalyzeError::Observable(format!("`{name}`: not a time after the colon"))
@@ -190,9 +193,14 @@ pub fn observe_run(name: &str, dir: &Path) -> Result<Observed, AnalyzeError> {
                 .iter()
                 .min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs()))
             {
-                Some(r) if (r.t - t).abs() <= 1.0 => {
-                    Observed::of(if what == "r" { r.r } else { r.m_o }, None)
-                }
+                Some(r) if (r.t - t).abs() <= 1.0 => Observed::of(
+                    match what {
+                        "r_o_at:" => r.r,
+                        "m_o_at:" => r.m_o,
+                        _ => r.u_max,
+                    },
+                    None,
+                ),
                 _ => Observed::none(format!("the run has no frame within 1 of t = {t}")),
             },
         );
@@ -302,6 +310,51 @@ pub fn markdown(rows: &[ValidationRow]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The timed observables read the frame nearest T (within 1): r_o, m_o
+    /// and the largest fluid speed of the run's own object table.
+    #[test]
+    fn timed_observables_read_the_nearest_frame() {
+        use activenem_schemas::tables::{TableMeta, write_table};
+        let dir = tempfile::tempdir().unwrap();
+        let row = |frame: u64, r: f64, m_o: f64, u_max: f64| ObjectRow {
+            frame,
+            t: frame as f64,
+            x: r,
+            y: 0.0,
+            r,
+            u_x: 0.0,
+            u_y: 0.0,
+            omega: 0.0,
+            m_o,
+            m_wall: 1.0,
+            lam1_max: 0.1,
+            lam1_min: 0.0,
+            u_max,
+            n_plus: 0,
+            n_minus: 0,
+            n_other: 0,
+        };
+        let rows = [
+            row(0, 0.3, 1.0, 0.01),
+            row(1, 0.4, 0.5, 0.02),
+            row(2, 0.5, 0.0, 0.03),
+        ];
+        write_table(
+            &table_path::<ObjectRow>(dir.path()),
+            &rows,
+            &TableMeta::new("", ""),
+        )
+        .unwrap();
+        let value = |name: &str| observe_run(name, dir.path()).unwrap().value;
+        assert_eq!(value("u_max_at:1"), Some(0.02));
+        assert_eq!(value("u_max_at:1.4"), Some(0.02));
+        assert_eq!(value("r_o_at:2"), Some(0.5));
+        assert_eq!(value("m_o_at:0"), Some(1.0));
+        let far = observe_run("u_max_at:5", dir.path()).unwrap();
+        assert_eq!(far.value, None);
+        assert!(far.missing.unwrap().contains("no frame within 1 of t = 5"));
+    }
 
     /// Every check of paper.json reads: a known observable, a paper value
     /// found at its key (so no number is typed twice), a source.

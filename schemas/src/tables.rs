@@ -500,6 +500,8 @@ table!(
     n_r: u32,
     /// Time step.
     dt: f64,
+    /// The closure (`physics.closure`).
+    closure: String,
     /// The run's state: done, failed, pending, running, interrupted.
     state: String,
     /// How a failed run failed (lam1 guard, NaN, contact, ...).

@@ -8,7 +8,7 @@
 //! `precision.md` and one work-precision chart per observable.
 
 use super::sweep::{Runner, execute};
-use activenem_analyze::validation::{OBSERVABLES, observe_run};
+use activenem_analyze::validation::{OBSERVABLES, TIMED, observe_run};
 use activenem_analyze::{WorkPrecisionAxes, WorkPrecisionPoint, work_precision_chart_with};
 use activenem_ground::ogrid::Resolution;
 use activenem_schemas::scenario::{ClosureModel, Scenario};
@@ -35,6 +35,14 @@ enum StudyCommand {
     /// observable (precision.parquet, precision.md, one chart per
     /// observable; failed runs are marked with how they failed).
     Precision(PrecisionArgs),
+    /// The cheapest configuration of a scene that meets a tolerance on an
+    /// observable: the precision study (finished runs reused), then the
+    /// cheapest run with the exact closure within the tolerance, its time
+    /// step raised and its closure changed where the study shows that
+    /// moves the observable by less than a tenth of the tolerance; that
+    /// configuration is run and its error and cost written beside the
+    /// scene's own (recommend.md).
+    Recommend(PrecisionArgs),
 }
 
 /// The families a precision study can ladder.
@@ -48,8 +56,8 @@ pub struct PrecisionArgs {
     pub scenario: PathBuf,
     /// An observable whose error is charted (repeatable): r_eq, r_o_max
     /// (the overshoot of a fixed point), period, amplitude, settle_time,
-    /// m_o, events_per_cycle, lam1_max_end, r_o_at:T or m_o_at:T (model
-    /// time T) [default: r_eq].
+    /// m_o, events_per_cycle, lam1_max_end, r_o_at:T, m_o_at:T or
+    /// u_max_at:T (the largest fluid speed; model time T) [default: r_eq].
     #[arg(long = "observable", value_name = "OBS")]
     pub observables: Vec<String>,
     /// The families laddered, comma-separated: `mesh` (n_theta x n_r times
@@ -88,6 +96,7 @@ pub struct PrecisionArgs {
 pub fn study(args: StudyArgs) -> anyhow::Result<ExitCode> {
     match args.command {
         StudyCommand::Precision(a) => precision(a),
+        StudyCommand::Recommend(a) => recommend(a),
     }
 }
 
@@ -242,15 +251,13 @@ fn ladder(
 
 /// Checks an observable's name against what [`observe_run`] reads.
 fn check_observable(name: &str) -> anyhow::Result<()> {
-    let timed = ["r_o_at:", "m_o_at:"]
-        .iter()
-        .find_map(|p| name.strip_prefix(p));
+    let timed = TIMED.iter().find_map(|p| name.strip_prefix(p));
     match timed {
         Some(t) if t.parse::<f64>().is_ok_and(f64::is_finite) => Ok(()),
         Some(t) => bail!("--observable {name}: `{t}` is not a time (model time units)"),
         None if OBSERVABLES.contains(&name) => Ok(()),
         None => bail!(
-            "--observable {name}: not an observable (allowed: {}, r_o_at:T, m_o_at:T)",
+            "--observable {name}: not an observable (allowed: {}, r_o_at:T, m_o_at:T, u_max_at:T)",
             OBSERVABLES.join(", ")
         ),
     }
@@ -258,6 +265,28 @@ fn check_observable(name: &str) -> anyhow::Result<()> {
 
 /// `activenem study precision`.
 pub fn precision(a: PrecisionArgs) -> anyhow::Result<ExitCode> {
+    Ok(match precision_study(&a)? {
+        Ok(_) => ExitCode::SUCCESS,
+        Err(code) => code,
+    })
+}
+
+/// A finished precision study.
+struct Study {
+    /// The scene, resolved.
+    scene: Scenario,
+    /// Its folder.
+    dir: PathBuf,
+    /// The observables, the first one the recommendation's.
+    observables: Vec<String>,
+    /// The table.
+    rows: Vec<PrecisionRow>,
+}
+
+/// Runs (or reuses) the study's runs and writes its table, report and
+/// charts. `Err(code)` when there is nothing further to do: `--list`, an
+/// interruption, or a reference without a value.
+fn precision_study(a: &PrecisionArgs) -> anyhow::Result<Result<Study, ExitCode>> {
     let observables = if a.observables.is_empty() {
         vec!["r_eq".to_string()]
     } else {
@@ -296,39 +325,10 @@ pub fn precision(a: PrecisionArgs) -> anyhow::Result<ExitCode> {
         for r in rungs.iter().chain([&reference]) {
             println!("  {:<10} {:<28} run {}", r.family, r.label, r.choice.name());
         }
-        return Ok(ExitCode::SUCCESS);
+        return Ok(Err(ExitCode::SUCCESS));
     }
-    let points: Vec<Point> = runs
-        .iter()
-        .map(|c| {
-            let mut sets = a.sets.clone();
-            sets.extend(c.sets());
-            let scenario = super::sim::load_scenario(Some(&a.scenario), &sets, None)
-                .map(|s| s.to_toml())
-                .map_err(|e| format!("{e:#}"));
-            Point {
-                name: c.name(),
-                params: Vec::new(),
-                step: None,
-                chain: None,
-                prev: None,
-                scenario,
-            }
-        })
-        .collect();
-    let plan = Plan {
-        name: format!("precision_{}", scene.name),
-        keys: Vec::new(),
-        points,
-        slurm: SlurmSpec::default(),
-    };
-    // a rung the solver or the mesh cannot take is a result of the study
-    // (a failed run), not a reason to run nothing
-    let exec = a.runner.execution(true);
-    execute(&plan, &a.scenario, &dir, &exec)?;
-    if super::safety::interrupt_flag().load(std::sync::atomic::Ordering::Relaxed) {
-        eprintln!("interrupted: rerun the same command to continue (finished runs are reused)");
-        return Ok(ExitCode::from(super::safety::INTERRUPTED));
+    if let Err(code) = run_choices(a, &scene, &runs, &dir)? {
+        return Ok(Err(code));
     }
     // the table: every rung (and the reference) times every observable
     let mut rows = Vec::new();
@@ -348,6 +348,7 @@ pub fn precision(a: PrecisionArgs) -> anyhow::Result<ExitCode> {
                 n_theta: r.choice.n_theta as u32,
                 n_r: r.choice.n_r as u32,
                 dt: r.choice.dt,
+                closure: r.choice.closure.name().to_string(),
                 state: st.state.as_str().to_string(),
                 failure: if st.state == State::Failed {
                     Some(st.failure.clone().unwrap_or_else(|| "failed".into()))
@@ -399,7 +400,7 @@ pub fn precision(a: PrecisionArgs) -> anyhow::Result<ExitCode> {
     let md = dir.join("precision.md");
     staged.write(
         &md,
-        report(&scene, &a, &observables, &rows, &reference).as_bytes(),
+        report(&scene, a, &observables, &rows, &reference).as_bytes(),
     )?;
     staged
         .commit()
@@ -429,9 +430,237 @@ pub fn precision(a: PrecisionArgs) -> anyhow::Result<ExitCode> {
                 .join("sweep.log")
                 .display()
         );
-        return Ok(ExitCode::from(1));
+        return Ok(Err(ExitCode::from(1)));
     }
-    Ok(ExitCode::SUCCESS)
+    Ok(Ok(Study {
+        scene,
+        dir,
+        observables,
+        rows,
+    }))
+}
+
+/// Runs the choices of the study (finished runs reused) into `dir`.
+/// `Err(code)` when interrupted.
+fn run_choices(
+    a: &PrecisionArgs,
+    scene: &Scenario,
+    runs: &[Choice],
+    dir: &Path,
+) -> anyhow::Result<Result<(), ExitCode>> {
+    let points: Vec<Point> = runs
+        .iter()
+        .map(|c| {
+            let mut sets = a.sets.clone();
+            sets.extend(c.sets());
+            let scenario = super::sim::load_scenario(Some(&a.scenario), &sets, None)
+                .map(|s| s.to_toml())
+                .map_err(|e| format!("{e:#}"));
+            Point {
+                name: c.name(),
+                params: Vec::new(),
+                step: None,
+                chain: None,
+                prev: None,
+                scenario,
+            }
+        })
+        .collect();
+    let plan = Plan {
+        name: format!("precision_{}", scene.name),
+        keys: Vec::new(),
+        points,
+        slurm: SlurmSpec::default(),
+    };
+    // a rung the solver or the mesh cannot take is a result of the study
+    // (a failed run), not a reason to run nothing
+    let exec = a.runner.execution(true);
+    execute(&plan, &a.scenario, dir, &exec)?;
+    if super::safety::interrupt_flag().load(std::sync::atomic::Ordering::Relaxed) {
+        eprintln!("interrupted: rerun the same command to continue (finished runs are reused)");
+        return Ok(Err(ExitCode::from(super::safety::INTERRUPTED)));
+    }
+    Ok(Ok(()))
+}
+
+/// A measured configuration of the recommendation's table.
+struct Measured {
+    what: &'static str,
+    choice: Choice,
+    value: Option<f64>,
+    error: Option<f64>,
+    cpu: Option<f64>,
+}
+
+/// The choice of a table row.
+fn choice_of(r: &PrecisionRow) -> Choice {
+    Choice {
+        k: r.k as usize,
+        n_theta: r.n_theta as usize,
+        n_r: r.n_r as usize,
+        dt: r.dt,
+        closure: ClosureModel::ALL
+            .into_iter()
+            .find(|c| c.name() == r.closure)
+            .unwrap_or_default(),
+    }
+}
+
+/// `activenem study recommend`.
+pub fn recommend(a: PrecisionArgs) -> anyhow::Result<ExitCode> {
+    let Some(tol) = a.tol else {
+        bail!("study recommend needs --tol TOL (the largest error allowed, the observable's unit)");
+    };
+    let study = match precision_study(&a)? {
+        Ok(s) => s,
+        Err(code) => return Ok(code),
+    };
+    let o = &study.observables[0];
+    let rows: Vec<&PrecisionRow> = study
+        .rows
+        .iter()
+        .filter(|r| &r.observable == o && r.state == "done")
+        .collect();
+    let cpu = |r: &PrecisionRow| r.sim_cpu_s.unwrap_or(f64::INFINITY);
+    let base = Choice::of(&study.scene);
+    // 1. the cheapest measured run with the exact closure within the
+    // tolerance (an approximate closure's error may happen to offset the
+    // discretisation's in one observable: it is weighed on its own below)
+    let Some(best) = rows
+        .iter()
+        .filter(|r| {
+            r.family != "reference"
+                && r.closure == ClosureModel::Bingham.name()
+                && r.error.is_some_and(|e| e <= tol)
+        })
+        .min_by(|x, y| cpu(x).total_cmp(&cpu(y)))
+    else {
+        println!(
+            "no run of the study is within {tol:e} of the reference in {o}: see {}",
+            study.dir.join("precision.md").display()
+        );
+        return Ok(ExitCode::from(1));
+    };
+    let mut pick = choice_of(best);
+    // 2. the largest step whose change of the observable, against the
+    // family's smallest step, is below tol / 10
+    let in_family =
+        |f: &str| -> Vec<&&PrecisionRow> { rows.iter().filter(|r| r.family == f).collect() };
+    let dts = in_family("dt");
+    if let Some(finest) = dts.iter().min_by(|x, y| x.dt.total_cmp(&y.dt)) {
+        let v0 = finest.value.unwrap_or(f64::NAN);
+        if let Some(r) = dts
+            .iter()
+            .filter(|r| r.value.is_some_and(|v| (v - v0).abs() <= tol / 10.0))
+            .max_by(|x, y| x.dt.total_cmp(&y.dt))
+            && r.dt > pick.dt
+        {
+            pick.dt = r.dt;
+        }
+    }
+    // 3. the cheapest closure whose change against the exact one is below
+    // tol / 10
+    let closures = in_family("closure");
+    if let Some(exact) = closures
+        .iter()
+        .find(|r| r.closure == ClosureModel::Bingham.name())
+    {
+        let v0 = exact.value.unwrap_or(f64::NAN);
+        if let Some(r) = closures
+            .iter()
+            .filter(|r| r.value.is_some_and(|v| (v - v0).abs() <= tol / 10.0))
+            .min_by(|x, y| cpu(x).total_cmp(&cpu(y)))
+        {
+            pick.closure = choice_of(r).closure;
+        }
+    }
+    // 4. run the pick (reused when the study has it) and measure it
+    if let Err(code) = run_choices(&a, &study.scene, &[pick], &study.dir)? {
+        return Ok(code);
+    }
+    let reference = rows
+        .iter()
+        .find(|r| r.family == "reference")
+        .and_then(|r| r.value);
+    let measured = |what, c: Choice| -> anyhow::Result<Measured> {
+        let value = observe(&study.dir, &c, o)?;
+        Ok(Measured {
+            what,
+            choice: c,
+            value,
+            error: value.zip(reference).map(|(v, r)| (v - r).abs()),
+            cpu: manifest::read_status(&study.dir, &c.name()).sim_cpu_s,
+        })
+    };
+    let table = [
+        measured("the scene's own", base)?,
+        measured(
+            "cheapest run of the study within the tolerance",
+            choice_of(best),
+        )?,
+        measured("recommended", pick)?,
+    ];
+    let mut md = format!(
+        "# Recommended configuration: {} ({o} to {tol:e})\n\n\
+         Written by `activenem study recommend {}`: the cheapest run of the precision \
+         study with the exact closure within {tol:e} of the reference ({}), its time \
+         step raised to the largest of the `dt` family, and its closure changed to the \
+         cheapest of the `closure` family, where either moves {o} by at most {:e} (a \
+         tenth of the tolerance); then run. Errors are against the reference; cost is the simulation's CPU seconds.\n\n\
+         | configuration | run | {o} | error | within {tol:e} | CPU s |\n|---|---|---|---|---|---|\n",
+        study.scene.name,
+        a.scenario.display(),
+        fmt(reference, 6),
+        tol / 10.0
+    );
+    for m in &table {
+        md.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} |
+",
+            m.what,
+            m.choice.name(),
+            fmt(m.value, 6),
+            sci(m.error),
+            match m.error {
+                Some(e) if e <= tol => "yes",
+                Some(_) => "no",
+                None => "–",
+            },
+            fmt(m.cpu, 2)
+        ));
+    }
+    let rec = &table[2];
+    let own = &table[0];
+    if let (Some(c), Some(c0)) = (rec.cpu, own.cpu) {
+        md.push_str(&format!(
+            "
+The recommended configuration costs {:.2} times the scene's own.
+",
+            c / c0
+        ));
+    }
+    let path = study.dir.join("recommend.md");
+    let mut staged = Staged::new();
+    staged.write(&path, md.as_bytes())?;
+    staged
+        .commit()
+        .map_err(|(p, e)| anyhow::anyhow!("{}: {e}", p.display()))?;
+    println!(
+        "recommended for {} ({o} to {tol:e}): {} ({o} = {}, error {}, {} CPU s; the scene's own: error {}, {} CPU s)",
+        study.scene.name,
+        pick.name(),
+        fmt(rec.value, 6),
+        sci(rec.error),
+        fmt(rec.cpu, 2),
+        sci(own.error),
+        fmt(own.cpu, 2)
+    );
+    println!("report: {}", path.display());
+    Ok(if rec.error.is_some_and(|e| e <= tol) {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }
 
 /// The observable of a finished run, `None` for a run not done or without

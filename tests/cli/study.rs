@@ -146,3 +146,75 @@ fn study_precision_charts_each_run_against_the_reference() {
         stderr(&o)
     );
 }
+
+/// `study recommend` picks the cheapest run within the tolerance, raises
+/// its step to the largest of the `dt` family that moves the observable by
+/// at most a tenth of the tolerance, runs that and reports it beside the
+/// scene's own; without --tol it says what is missing.
+#[test]
+fn study_recommend_runs_the_cheapest_configuration_within_the_tolerance() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rec");
+    let scene = scenarios().join("circle_fixed_point_smoke.toml");
+    let (tol, o) = (1e-4, "r_o_at:20");
+    let args = [
+        "study",
+        "recommend",
+        scene.to_str().unwrap(),
+        "--families",
+        "mesh,dt",
+        "--set",
+        "discretisation.dt=0.125",
+        "--set",
+        "run.t_end=20",
+        "--set",
+        "run.checkpoint_interval=10",
+        "--observable",
+        o,
+        "--tol",
+        "1e-4",
+        "-j",
+        "1",
+        "-o",
+        out.to_str().unwrap(),
+    ];
+    let out_ = activenem(&args, dir.path());
+    assert!(out_.status.success(), "{}", stderr(&out_));
+    let (rows, _) = read_table::<PrecisionRow>(&out.join("precision.parquet")).unwrap();
+    let done: Vec<&PrecisionRow> = rows.iter().filter(|r| r.state == "done").collect();
+    // the rule, applied to the table by hand
+    let best = done
+        .iter()
+        .filter(|r| r.family != "reference" && r.error.unwrap() <= tol)
+        .min_by(|a, b| a.sim_cpu_s.unwrap().total_cmp(&b.sim_cpu_s.unwrap()))
+        .unwrap();
+    let dts: Vec<&&PrecisionRow> = done.iter().filter(|r| r.family == "dt").collect();
+    let finest = dts.iter().min_by(|a, b| a.dt.total_cmp(&b.dt)).unwrap();
+    let dt = dts
+        .iter()
+        .filter(|r| (r.value.unwrap() - finest.value.unwrap()).abs() <= tol / 10.0)
+        .map(|r| r.dt)
+        .fold(best.dt, f64::max);
+    let pick = format!("k{}_{}x{}_dt{dt}", best.k, best.n_theta, best.n_r);
+    let md = std::fs::read_to_string(out.join("recommend.md")).unwrap();
+    assert!(
+        md.contains(&format!("| recommended | {pick} |")),
+        "{pick}\n{md}"
+    );
+    assert!(md.contains("| the scene's own | k2_12x2_dt0.125 |"), "{md}");
+    // the recommendation was run, and meets the tolerance
+    let line = md.lines().find(|l| l.starts_with("| recommended")).unwrap();
+    assert!(line.contains("| yes |"), "{line}");
+    assert!(
+        out.join("runs").join(&pick).join("object.parquet").exists(),
+        "{pick}"
+    );
+    let args_no_tol: Vec<&str> = args
+        .iter()
+        .copied()
+        .filter(|a| *a != "--tol" && *a != "1e-4")
+        .collect();
+    let o3 = activenem(&args_no_tol, dir.path());
+    assert!(!o3.status.success());
+    assert!(stderr(&o3).contains("needs --tol"), "{}", stderr(&o3));
+}
