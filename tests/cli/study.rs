@@ -6,6 +6,34 @@
 use super::{activenem, scenarios, stderr};
 use activenem_schemas::tables::{ObjectRow, PrecisionRow, read_table};
 
+/// `activenem study <command>` of the smoke fixed point about dt = 0.125,
+/// to t = 20, one run at a time, with the families and flags given.
+fn smoke<'a>(command: &'a str, families: &'a str, out: &'a str, flags: &[&'a str]) -> Vec<String> {
+    let scene = scenarios().join("circle_fixed_point_smoke.toml");
+    let mut args: Vec<String> = [
+        "study",
+        command,
+        scene.to_str().unwrap(),
+        "--families",
+        families,
+        "--set",
+        "discretisation.dt=0.125",
+        "--set",
+        "run.t_end=20",
+        "--set",
+        "run.checkpoint_interval=10",
+        "-j",
+        "1",
+        "-o",
+        out,
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    args.extend(flags.iter().map(|s| s.to_string()));
+    args
+}
+
 /// Every rung is a row per observable with its cost and its error against
 /// the reference run's value; the failed rung says how and when it failed;
 /// a rerun reuses the finished runs and writes the same table; a family that does
@@ -15,29 +43,20 @@ fn study_precision_charts_each_run_against_the_reference() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("study");
     let scene = scenarios().join("circle_fixed_point_smoke.toml");
-    let args = [
-        "study",
+    let args = smoke(
         "precision",
-        scene.to_str().unwrap(),
-        "--families",
         "dt",
-        "--set",
-        "discretisation.dt=0.125",
-        "--set",
-        "run.t_end=20",
-        "--set",
-        "run.checkpoint_interval=10",
-        "--observable",
-        "r_o_at:20",
-        "--observable",
-        "r_o_max",
-        "--tol",
-        "1e-3",
-        "-j",
-        "1",
-        "-o",
         out.to_str().unwrap(),
-    ];
+        &[
+            "--observable",
+            "r_o_at:20",
+            "--observable",
+            "r_o_max",
+            "--tol",
+            "1e-3",
+        ],
+    );
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let o = activenem(&args, dir.path());
     assert!(o.status.success(), "{}", stderr(&o));
     let (rows, _) = read_table::<PrecisionRow>(&out.join("precision.parquet")).unwrap();
@@ -155,29 +174,14 @@ fn study_precision_charts_each_run_against_the_reference() {
 fn study_recommend_runs_the_cheapest_configuration_within_the_tolerance() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("rec");
-    let scene = scenarios().join("circle_fixed_point_smoke.toml");
     let (tol, o) = (1e-4, "r_o_at:20");
-    let args = [
-        "study",
+    let args = smoke(
         "recommend",
-        scene.to_str().unwrap(),
-        "--families",
         "mesh,dt",
-        "--set",
-        "discretisation.dt=0.125",
-        "--set",
-        "run.t_end=20",
-        "--set",
-        "run.checkpoint_interval=10",
-        "--observable",
-        o,
-        "--tol",
-        "1e-4",
-        "-j",
-        "1",
-        "-o",
         out.to_str().unwrap(),
-    ];
+        &["--observable", o, "--tol", "1e-4"],
+    );
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let out_ = activenem(&args, dir.path());
     assert!(out_.status.success(), "{}", stderr(&out_));
     let (rows, _) = read_table::<PrecisionRow>(&out.join("precision.parquet")).unwrap();
