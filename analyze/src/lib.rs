@@ -30,8 +30,8 @@ pub use classify::{Outcome, RunAnalysis, analyze_series};
 pub use error::AnalyzeError;
 pub use params::AnalyzeParams;
 pub use plot::{
-    WorkPrecisionAxes, WorkPrecisionPoint, line_chart, work_precision_chart,
-    work_precision_chart_with,
+    StabilityPoint, WorkPrecisionAxes, WorkPrecisionPoint, line_chart, stability_map,
+    work_precision_chart, work_precision_chart_with,
 };
 pub use run::{AnalyzeReport, analyze_runs};
 pub use series::{Event, RunSeries};

@@ -522,6 +522,31 @@ table!(
     error: Option<f64>,
 });
 
+table!(
+    /// One row per run of `activenem study stability`: a value of the
+    /// mapped parameter, a time step, and how the run ended.
+    StabilityRow, "stability", {
+    /// The scenario key the map spans.
+    key: String,
+    /// Its value in this run, as given.
+    value: String,
+    /// The value as a number, when it is one.
+    x: Option<f64>,
+    /// The time step.
+    dt: f64,
+    /// The time the run had to reach.
+    t_end: f64,
+    /// The run's state: done, failed, pending, running, interrupted.
+    state: String,
+    /// How a failed run failed (lam1 guard, NaN, contact, ...; `invalid
+    /// scenario` when the scenario rules reject the combination).
+    failure: Option<String>,
+    /// Simulated time reached (a failed run: the time it failed at).
+    t_reached: Option<f64>,
+    /// CPU seconds of the simulation.
+    sim_cpu_s: Option<f64>,
+});
+
 /// The file name of a table in a run folder: `<name>.parquet`.
 pub fn table_path<R: TableRow>(dir: &Path) -> PathBuf {
     dir.join(format!("{}.parquet", R::NAME))

@@ -9,11 +9,15 @@
 
 use super::sweep::{Runner, execute};
 use activenem_analyze::validation::{OBSERVABLES, TIMED, observe_run};
-use activenem_analyze::{WorkPrecisionAxes, WorkPrecisionPoint, work_precision_chart_with};
+use activenem_analyze::{
+    StabilityPoint, WorkPrecisionAxes, WorkPrecisionPoint, stability_map, work_precision_chart_with,
+};
 use activenem_ground::ogrid::Resolution;
 use activenem_schemas::scenario::{ClosureModel, Scenario};
 use activenem_schemas::staged::Staged;
-use activenem_schemas::tables::{PrecisionRow, TableMeta, table_path, write_table_staged};
+use activenem_schemas::tables::{
+    PrecisionRow, StabilityRow, TableMeta, table_path, write_table_staged,
+};
 use activenem_sweep::manifest::{self, State};
 use activenem_sweep::spec::{Plan, Point, SlurmSpec};
 use anyhow::{Context, bail};
@@ -43,6 +47,55 @@ enum StudyCommand {
     /// configuration is run and its error and cost written beside the
     /// scene's own (recommend.md).
     Recommend(PrecisionArgs),
+    /// Where the scene's runs fail: a map over one parameter's values and
+    /// the time step, each run to a fixed time, with how each failed run
+    /// stopped (lam1 guard at a node or a quadrature point, NaN, solver,
+    /// contact) and the largest dt that ran through per value
+    /// (stability.parquet, stability.md, the map as PNG and SVG).
+    Stability(StabilityArgs),
+}
+
+/// The flags every study shares.
+#[derive(Debug, clap::Args)]
+pub struct StudyOutput {
+    /// Only list the study's runs and exit.
+    #[arg(long)]
+    pub list: bool,
+    /// Where and how many runs at once.
+    #[command(flatten)]
+    pub runner: Runner,
+    /// Output folder: runs under DIR/runs/<run>, the table, the report and
+    /// the charts [default: out/study/<scene name> for precision and
+    /// recommend, out/study/<scene name>_stability_<key> for stability].
+    #[arg(short, long, value_name = "DIR")]
+    pub output: Option<PathBuf>,
+}
+
+/// Arguments of `activenem study stability`.
+#[derive(Debug, clap::Args)]
+pub struct StabilityArgs {
+    /// The scene: a scenario file.
+    pub scenario: PathBuf,
+    /// The parameter the map spans and its values, `KEY=V1,V2,...`: any
+    /// scenario key, e.g. `physics.zeta=0.5,0.7,1,2` or
+    /// `discretisation.k=2,3,4`.
+    #[arg(long, value_name = "KEY=V1,V2,...")]
+    pub over: String,
+    /// The time steps tried at every value, comma-separated (model time
+    /// units, > 0) [default: the scene's dt times 1/4, 1/2, 1, 2, 4, 8].
+    #[arg(long, value_delimiter = ',', value_name = "LIST")]
+    pub dt: Vec<f64>,
+    /// The model time a run must reach to count as stable (> 0), rounded
+    /// up to a whole number of the largest dt [default: 100, or the
+    /// scene's run.t_end if shorter].
+    #[arg(long, value_name = "T")]
+    pub t_end: Option<f64>,
+    /// Scenario overrides for every run, e.g. `--set physics.alpha=4.8`.
+    #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+    pub sets: Vec<String>,
+    /// The runs, where they go and how they execute.
+    #[command(flatten)]
+    pub out: StudyOutput,
 }
 
 /// The families a precision study can ladder.
@@ -80,16 +133,9 @@ pub struct PrecisionArgs {
     /// cheapest run within it [default: none].
     #[arg(long, value_name = "TOL")]
     pub tol: Option<f64>,
-    /// Only list the runs of the study and exit.
-    #[arg(long)]
-    pub list: bool,
-    /// Where and how many runs at once.
+    /// The runs, where they go and how they execute.
     #[command(flatten)]
-    pub runner: Runner,
-    /// Output folder: runs under DIR/runs/<run>, the table, the report and
-    /// the charts [default: out/study/<scene name>].
-    #[arg(short, long, value_name = "DIR")]
-    pub output: Option<PathBuf>,
+    pub out: StudyOutput,
 }
 
 /// `activenem study ...`.
@@ -97,6 +143,7 @@ pub fn study(args: StudyArgs) -> anyhow::Result<ExitCode> {
     match args.command {
         StudyCommand::Precision(a) => precision(a),
         StudyCommand::Recommend(a) => recommend(a),
+        StudyCommand::Stability(a) => stability(a),
     }
 }
 
@@ -305,6 +352,7 @@ fn precision_study(a: &PrecisionArgs) -> anyhow::Result<Result<Study, ExitCode>>
     let base = Choice::of(&scene);
     let (rungs, reference) = ladder(base, scene.run.output_interval, &a.families)?;
     let dir = a
+        .out
         .output
         .clone()
         .unwrap_or_else(|| PathBuf::from("out/study").join(&scene.name));
@@ -315,7 +363,7 @@ fn precision_study(a: &PrecisionArgs) -> anyhow::Result<Result<Study, ExitCode>>
             runs.push(c);
         }
     }
-    if a.list {
+    if a.out.list {
         println!(
             "study precision of {} ({} runs; the scene's own choice: {}):",
             scene.name,
@@ -448,16 +496,39 @@ fn run_choices(
     runs: &[Choice],
     dir: &Path,
 ) -> anyhow::Result<Result<(), ExitCode>> {
+    let named: Vec<(String, Vec<String>)> = runs.iter().map(|c| (c.name(), c.sets())).collect();
+    run_named(
+        &a.scenario,
+        &a.sets,
+        &format!("precision_{}", scene.name),
+        &named,
+        dir,
+        a.out.runner,
+    )
+}
+
+/// Runs the scene with each named list of overrides (after `sets`) into
+/// `dir` as one sweep, finished runs reused; a run the scenario rules
+/// reject is recorded as failed with its reason. `Err(code)` when
+/// interrupted.
+fn run_named(
+    scene: &Path,
+    sets: &[String],
+    plan_name: &str,
+    runs: &[(String, Vec<String>)],
+    dir: &Path,
+    runner: Runner,
+) -> anyhow::Result<Result<(), ExitCode>> {
     let points: Vec<Point> = runs
         .iter()
-        .map(|c| {
-            let mut sets = a.sets.clone();
-            sets.extend(c.sets());
-            let scenario = super::sim::load_scenario(Some(&a.scenario), &sets, None)
+        .map(|(name, own)| {
+            let mut all = sets.to_vec();
+            all.extend(own.iter().cloned());
+            let scenario = super::sim::load_scenario(Some(scene), &all, None)
                 .map(|s| s.to_toml())
                 .map_err(|e| format!("{e:#}"));
             Point {
-                name: c.name(),
+                name: name.clone(),
                 params: Vec::new(),
                 step: None,
                 chain: None,
@@ -467,15 +538,14 @@ fn run_choices(
         })
         .collect();
     let plan = Plan {
-        name: format!("precision_{}", scene.name),
+        name: plan_name.to_string(),
         keys: Vec::new(),
         points,
         slurm: SlurmSpec::default(),
     };
-    // a rung the solver or the mesh cannot take is a result of the study
+    // a choice the solver or the mesh cannot take is a result of the study
     // (a failed run), not a reason to run nothing
-    let exec = a.runner.execution(true);
-    execute(&plan, &a.scenario, dir, &exec)?;
+    execute(&plan, scene, dir, &runner.execution(true))?;
     if super::safety::interrupt_flag().load(std::sync::atomic::Ordering::Relaxed) {
         eprintln!("interrupted: rerun the same command to continue (finished runs are reused)");
         return Ok(Err(ExitCode::from(super::safety::INTERRUPTED)));
@@ -661,6 +731,204 @@ The recommended configuration costs {:.2} times the scene's own.
     } else {
         ExitCode::from(1)
     })
+}
+
+/// `activenem study stability`.
+pub fn stability(a: StabilityArgs) -> anyhow::Result<ExitCode> {
+    let Some((key, values)) = a.over.split_once('=') else {
+        bail!(
+            "--over {}: expected KEY=V1,V2,... (e.g. physics.zeta=0.5,0.7,1)",
+            a.over
+        );
+    };
+    let values: Vec<&str> = values
+        .split(',')
+        .map(str::trim)
+        .filter(|v| !v.is_empty())
+        .collect();
+    if values.is_empty() {
+        bail!("--over {}: no values after `=`", a.over);
+    }
+    let scene = super::sim::load_scenario(Some(&a.scenario), &a.sets, None)
+        .with_context(|| format!("the scene {}", a.scenario.display()))?;
+    let dts: Vec<f64> = if a.dt.is_empty() {
+        [0.25, 0.5, 1.0, 2.0, 4.0, 8.0]
+            .iter()
+            .map(|m| m * scene.discretisation.dt)
+            .collect()
+    } else {
+        a.dt.clone()
+    };
+    if let Some(bad) = dts.iter().find(|d| !(d.is_finite() && **d > 0.0)) {
+        bail!("--dt {bad}: every time step must be finite and > 0");
+    }
+    let t0 = a.t_end.unwrap_or(scene.run.t_end.min(100.0));
+    if !(t0.is_finite() && t0 > 0.0) {
+        bail!("--t-end {t0}: must be finite and > 0 (model time units)");
+    }
+    let dt_max = dts.iter().copied().fold(0.0, f64::max);
+    let t_end = (t0 / dt_max - 1e-9).ceil().max(1.0) * dt_max;
+    // about ten frames per run, on a whole number of the largest step
+    let output = ((t_end / 10.0 / dt_max).round().max(1.0)) * dt_max;
+    let short = key.rsplit('.').next().unwrap_or(key);
+    let name = |v: &str, dt: f64| format!("{short}={v}_dt{dt}");
+    let dir = a.out.output.clone().unwrap_or_else(|| {
+        PathBuf::from("out/study").join(format!("{}_stability_{short}", scene.name))
+    });
+    let runs: Vec<(String, Vec<String>)> = values
+        .iter()
+        .flat_map(|v| {
+            dts.iter().map(move |&dt| {
+                (
+                    name(v, dt),
+                    vec![
+                        format!("{key}={v}"),
+                        format!("discretisation.dt={dt}"),
+                        format!("run.t_end={t_end}"),
+                        format!("run.output_interval={output}"),
+                        format!("run.checkpoint_interval={t_end}"),
+                    ],
+                )
+            })
+        })
+        .collect();
+    if a.out.list {
+        println!(
+            "study stability of {} over {key} ({} runs, each to t = {t_end}):",
+            scene.name,
+            runs.len()
+        );
+        for (n, _) in &runs {
+            println!("  {n}");
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
+    if let Err(code) = run_named(
+        &a.scenario,
+        &a.sets,
+        &format!("stability_{}_{short}", scene.name),
+        &runs,
+        &dir,
+        a.out.runner,
+    )? {
+        return Ok(code);
+    }
+    let plan = manifest::read_plan(&dir)?;
+    let mut rows = Vec::new();
+    for v in &values {
+        for &dt in &dts {
+            let n = name(v, dt);
+            let st = manifest::read_status(&dir, &n);
+            let invalid = plan.point(&n).is_some_and(|p| p.scenario.is_err());
+            rows.push(StabilityRow {
+                key: key.to_string(),
+                value: v.to_string(),
+                x: v.parse::<f64>().ok().filter(|x| x.is_finite()),
+                dt,
+                t_end,
+                state: st.state.as_str().to_string(),
+                failure: match (st.state, invalid) {
+                    (_, true) => Some("invalid scenario".into()),
+                    (State::Failed, _) => {
+                        Some(st.failure.clone().unwrap_or_else(|| "failed".into()))
+                    }
+                    _ => None,
+                },
+                t_reached: st.t_reached,
+                sim_cpu_s: st.sim_cpu_s,
+            });
+        }
+    }
+    let points: Vec<StabilityPoint> = rows
+        .iter()
+        .filter(|r| r.state == "done" || r.state == "failed")
+        .filter(|r| r.failure.as_deref() != Some("invalid scenario"))
+        .enumerate()
+        .map(|(i, r)| StabilityPoint {
+            // values that are not numbers go in their order
+            x: r.x.unwrap_or(i as f64 / dts.len() as f64),
+            dt: r.dt,
+            failure: r.failure.clone(),
+        })
+        .collect();
+    let mut staged = Staged::new();
+    let parquet = table_path::<StabilityRow>(&dir);
+    let mut meta = TableMeta::new(scene.to_toml(), String::new());
+    meta.extra.push(("study".into(), "stability".into()));
+    write_table_staged(&mut staged, &parquet, &rows, &meta)?;
+    let stem = dir.join(format!("stability_{short}"));
+    let files = stability_map(
+        &points,
+        key,
+        &format!("{}: where runs to t = {t_end} stop", scene.name),
+        &stem,
+    )?;
+    let md = dir.join("stability.md");
+    let mut text = format!(
+        "# Stability map: {} over {key}\n\nWritten by `activenem study stability {} --over {}`: \
+         each run to t = {t_end}; `ran` reached it, otherwise how the run stopped and when.\n\n\
+         | {key} | {} |\n|---|{}\n",
+        scene.name,
+        a.scenario.display(),
+        a.over,
+        dts.iter()
+            .map(|d| format!("dt = {d}"))
+            .collect::<Vec<_>>()
+            .join(" | "),
+        "---|".repeat(dts.len())
+    );
+    for v in &values {
+        let cells: Vec<String> = rows
+            .iter()
+            .filter(|r| r.value == *v)
+            .map(|r| match (&r.failure, r.state.as_str()) {
+                (None, "done") => "ran".into(),
+                (Some(f), _) => format!("{f} at t = {}", fmt(r.t_reached, 2)),
+                (None, s) => s.to_string(),
+            })
+            .collect();
+        text.push_str(&format!(
+            "| {v} | {} |
+",
+            cells.join(" | ")
+        ));
+    }
+    text.push_str(
+        "
+The largest dt that ran through:
+
+",
+    );
+    for v in &values {
+        let best = rows
+            .iter()
+            .filter(|r| r.value == *v && r.state == "done")
+            .map(|r| r.dt)
+            .fold(None, |m: Option<f64>, d| Some(m.map_or(d, |m| m.max(d))));
+        text.push_str(&format!(
+            "- {key} = {v}: {}\n",
+            best.map_or("none of those tried".into(), |d| format!("dt = {d}"))
+        ));
+    }
+    text.push_str(&format!("\n![map](stability_{short}.png)\n"));
+    staged.write(&md, text.as_bytes())?;
+    staged
+        .commit()
+        .map_err(|(p, e)| anyhow::anyhow!("{}: {e}", p.display()))?;
+    let failed = rows.iter().filter(|r| r.failure.is_some()).count();
+    println!(
+        "study stability of {} over {key}: {} runs to t = {t_end}, {failed} stopped",
+        scene.name,
+        rows.len()
+    );
+    println!("table: {}\nreport: {}", parquet.display(), md.display());
+    for f in files
+        .iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "png"))
+    {
+        println!("map: {}", f.display());
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 /// The observable of a finished run, `None` for a run not done or without

@@ -222,3 +222,89 @@ fn study_recommend_runs_the_cheapest_configuration_within_the_tolerance() {
     assert!(!o3.status.success());
     assert!(stderr(&o3).contains("needs --tol"), "{}", stderr(&o3));
 }
+
+/// `study stability` over zeta and dt on the smoke fixed point, each run to
+/// t = 20: the explicit alignment terms stiffen with zeta, so the largest
+/// step that runs through falls (1 at zeta = 0.5, 0.25 at 0.7, 0.125 at 2,
+/// measured), and every stop is the nodal lam1 guard, at the time the run
+/// reached; bad flags are named.
+#[test]
+fn study_stability_maps_where_runs_stop_and_how() {
+    use activenem_schemas::tables::StabilityRow;
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("stab");
+    let scene = scenarios().join("circle_fixed_point_smoke.toml");
+    let args = [
+        "study",
+        "stability",
+        scene.to_str().unwrap(),
+        "--over",
+        "physics.zeta=0.5,0.7,2",
+        "--dt",
+        "0.125,0.25,0.5,1",
+        "--t-end",
+        "20",
+        "-j",
+        "1",
+        "-o",
+        out.to_str().unwrap(),
+    ];
+    let o = activenem(&args, dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (rows, _) = read_table::<StabilityRow>(&out.join("stability.parquet")).unwrap();
+    assert_eq!(rows.len(), 12);
+    let largest = |zeta: f64| {
+        rows.iter()
+            .filter(|r| r.x == Some(zeta) && r.state == "done")
+            .map(|r| r.dt)
+            .fold(0.0, f64::max)
+    };
+    assert_eq!(
+        [largest(0.5), largest(0.7), largest(2.0)],
+        [1.0, 0.25, 0.125]
+    );
+    for r in &rows {
+        assert_eq!(r.t_end, 20.0);
+        match r.state.as_str() {
+            "done" => assert_eq!(
+                (r.failure.as_deref(), r.t_reached),
+                (None, Some(20.0)),
+                "{r:?}"
+            ),
+            _ => {
+                assert_eq!(r.failure.as_deref(), Some("lam1 guard (node)"), "{r:?}");
+                assert!(r.t_reached.unwrap() < 20.0, "{r:?}");
+            }
+        }
+    }
+    // the same stop as the precision study's dt = 0.5 rung: t = 16
+    let r = rows
+        .iter()
+        .find(|r| r.x == Some(0.7) && r.dt == 0.5)
+        .unwrap();
+    assert_eq!(r.t_reached, Some(16.0));
+    assert!(
+        std::fs::metadata(out.join("stability_zeta.png"))
+            .unwrap()
+            .len()
+            > 1000
+    );
+    let md = std::fs::read_to_string(out.join("stability.md")).unwrap();
+    assert!(md.contains("- physics.zeta = 0.7: dt = 0.25"), "{md}");
+    for (flag, value, says) in [
+        ("--over", "physics.zeta", "expected KEY=V1,V2,..."),
+        (
+            "--dt",
+            "0.1,-1",
+            "--dt -1: every time step must be finite and > 0",
+        ),
+    ] {
+        let mut bad: Vec<&str> = args.to_vec();
+        let i = bad.iter().position(|a| *a == flag).unwrap();
+        bad[i + 1] = value;
+        bad.push("--list");
+        let o = activenem(&bad, dir.path());
+        assert!(!o.status.success());
+        assert!(stderr(&o).contains(says), "{}", stderr(&o));
+    }
+}

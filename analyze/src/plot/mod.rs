@@ -47,6 +47,26 @@ pub const PALETTE: [RGBColor; 8] = [
     RGBColor(127, 127, 127),
 ];
 
+/// The legend every chart draws: 14 px labels on a translucent white box
+/// with a black border, at `position`.
+pub(crate) fn legend<'a, DB, CT>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+) -> Result<(), String>
+where
+    DB: DrawingBackend + 'a,
+    CT: plotters::coord::CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .position(position)
+        .label_font(("sans-serif", 14))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(s)
+}
+
 /// Colour of series `i`.
 pub fn palette(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
@@ -198,13 +218,7 @@ impl Figure for LineChart<'_> {
                 });
         }
         if !self.series.is_empty() {
-            chart
-                .configure_series_labels()
-                .label_font(("sans-serif", 14))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()
-                .map_err(s)?;
+            legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
         }
         Ok(())
     }
@@ -387,14 +401,7 @@ impl Figure for WorkPrecision<'_> {
                 .map_err(s)?;
         }
         if !methods.is_empty() {
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::LowerLeft)
-                .label_font(("sans-serif", 14))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()
-                .map_err(s)?;
+            legend(&mut chart, SeriesLabelPosition::LowerLeft)?;
         }
         Ok(())
     }
@@ -502,13 +509,7 @@ impl Figure for Dependence<'_> {
             chart.draw_series(bars).map_err(s)?;
         }
         if !self.series.is_empty() {
-            chart
-                .configure_series_labels()
-                .label_font(("sans-serif", 14))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()
-                .map_err(s)?;
+            legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
         }
         Ok(())
     }
@@ -532,5 +533,131 @@ pub fn dependence_chart(
         },
         path_stem,
         (900, 600),
+    )
+}
+
+/// One run of a stability map: a parameter value, a time step and how the
+/// run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StabilityPoint {
+    /// The parameter's value.
+    pub x: f64,
+    /// The time step.
+    pub dt: f64,
+    /// `None` for a run that reached its end; how it failed otherwise.
+    pub failure: Option<String>,
+}
+
+struct StabilityMap<'a> {
+    points: &'a [StabilityPoint],
+    x_label: &'a str,
+    title: &'a str,
+}
+
+impl Figure for StabilityMap<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        root.fill(&WHITE).map_err(s)?;
+        let pts: Vec<&StabilityPoint> = self
+            .points
+            .iter()
+            .filter(|p| p.x.is_finite() && p.dt.is_finite() && p.dt > 0.0)
+            .collect();
+        let (x0, x1) = padded_range(pts.iter().map(|p| p.x), 0.08);
+        let lo = pts.iter().map(|p| p.dt).fold(f64::INFINITY, f64::min);
+        let hi = pts.iter().map(|p| p.dt).fold(f64::NEG_INFINITY, f64::max);
+        let (y0, y1) = if lo.is_finite() {
+            (lo / 1.6, hi * 1.6)
+        } else {
+            (0.01, 1.0)
+        };
+        let mut chart = ChartBuilder::on(root)
+            .caption(self.title, ("sans-serif", 22))
+            .margin(14)
+            .x_label_area_size(44)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
+            .map_err(s)?;
+        chart
+            .configure_mesh()
+            .x_desc(self.x_label)
+            .y_desc("time step dt")
+            .label_style(("sans-serif", 14))
+            .y_labels(6)
+            .y_label_formatter(&|v| format!("{v:.3}"))
+            .draw()
+            .map_err(s)?;
+        // the largest dt that ran through, per value, as a line
+        let mut xs: Vec<f64> = pts.iter().map(|p| p.x).collect();
+        xs.sort_by(f64::total_cmp);
+        xs.dedup();
+        let edge: Vec<(f64, f64)> = xs
+            .iter()
+            .filter_map(|&x| {
+                pts.iter()
+                    .filter(|p| p.x == x && p.failure.is_none())
+                    .map(|p| p.dt)
+                    .fold(None, |m: Option<f64>, d| Some(m.map_or(d, |m| m.max(d))))
+                    .map(|d| (x, d))
+            })
+            .collect();
+        let green = RGBColor(30, 140, 60);
+        chart
+            .draw_series(LineSeries::new(edge, green.mix(0.6).stroke_width(2)))
+            .map_err(s)?
+            .label("largest dt that ran through")
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], green));
+        chart
+            .draw_series(
+                pts.iter()
+                    .filter(|p| p.failure.is_none())
+                    .map(|p| Circle::new((p.x, p.dt), 6, green.filled())),
+            )
+            .map_err(s)?
+            .label("ran to t_end")
+            .legend(move |(x, y)| Circle::new((x + 10, y), 6, green.filled()));
+        let mut modes: Vec<&str> = Vec::new();
+        for p in &pts {
+            if let Some(m) = p.failure.as_deref()
+                && !modes.contains(&m)
+            {
+                modes.push(m);
+            }
+        }
+        for (i, m) in modes.iter().enumerate() {
+            // the palette without its green, which marks the runs through
+            let c = palette([1, 3, 4, 5, 6, 0, 7][i % 7]);
+            chart
+                .draw_series(
+                    pts.iter()
+                        .filter(|p| p.failure.as_deref() == Some(*m))
+                        .map(|p| Cross::new((p.x, p.dt), 7, c.stroke_width(3))),
+                )
+                .map_err(s)?
+                .label(format!("stopped: {m}"))
+                .legend(move |(x, y)| Cross::new((x + 10, y), 6, c.stroke_width(3)));
+        }
+        legend(&mut chart, SeriesLabelPosition::LowerRight)?;
+        Ok(())
+    }
+}
+
+/// A stability map: each run at (parameter value, dt) as a dot when it ran
+/// to its end and a cross coloured by how it failed, with the largest dt
+/// that ran through per value; dt on a log axis. Saved as
+/// `<path_stem>.svg` and `.png`.
+pub fn stability_map(
+    points: &[StabilityPoint],
+    x_label: &str,
+    title: &str,
+    path_stem: &Path,
+) -> Result<Vec<PathBuf>, AnalyzeError> {
+    save(
+        &StabilityMap {
+            points,
+            x_label,
+            title,
+        },
+        path_stem,
+        (900, 650),
     )
 }

@@ -98,13 +98,7 @@ impl Figure for RadiusFigure<'_> {
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED));
         }
         if a.r_eq.is_some() || a.amplitude.is_some() {
-            chart
-                .configure_series_labels()
-                .label_font(("sans-serif", 14))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()
-                .map_err(s)?;
+            super::legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
         }
         Ok(())
     }
