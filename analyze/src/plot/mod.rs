@@ -565,8 +565,9 @@ impl Figure for StabilityMap<'_> {
         let (x0, x1) = padded_range(pts.iter().map(|p| p.x), 0.08);
         let lo = pts.iter().map(|p| p.dt).fold(f64::INFINITY, f64::min);
         let hi = pts.iter().map(|p| p.dt).fold(f64::NEG_INFINITY, f64::max);
+        // room below the smallest step for the legend
         let (y0, y1) = if lo.is_finite() {
-            (lo / 1.6, hi * 1.6)
+            (lo / 5.0, hi * 1.6)
         } else {
             (0.01, 1.0)
         };
