@@ -843,10 +843,10 @@ pub fn stability(a: StabilityArgs) -> anyhow::Result<ExitCode> {
         .iter()
         .filter(|r| r.state == "done" || r.state == "failed")
         .filter(|r| r.failure.as_deref() != Some("invalid scenario"))
-        .enumerate()
-        .map(|(i, r)| StabilityPoint {
-            // values that are not numbers go in their order
-            x: r.x.unwrap_or(i as f64 / dts.len() as f64),
+        .map(|r| StabilityPoint {
+            // values that are not numbers are placed by their order
+            x: r.x
+                .unwrap_or_else(|| values.iter().position(|v| *v == r.value).unwrap_or(0) as f64),
             dt: r.dt,
             failure: r.failure.clone(),
         })
