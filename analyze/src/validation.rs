@@ -168,8 +168,9 @@ pub const OBSERVABLES: [&str; 10] = [
     "lam1_max_end",
 ];
 
-/// The observables read at a time: `r_o_at:T`, `m_o_at:T`, `u_max_at:T`.
-pub const TIMED: [&str; 3] = ["r_o_at:", "m_o_at:", "u_max_at:"];
+/// The observables read at a time: `r_o_at:T`, `m_o_at:T`, `u_max_at:T`,
+/// `f_r_at:T`.
+pub const TIMED: [&str; 4] = ["r_o_at:", "m_o_at:", "u_max_at:", "f_r_at:"];
 
 /// Observable `name` of the run folder `dir`, from its `summary` table
 /// (its last row: the window that ends the run; the outcome's numbers: `r_eq` with its drift, `m_o`, `settle_time`,
@@ -177,8 +178,9 @@ pub const TIMED: [&str; 3] = ["r_o_at:", "m_o_at:", "u_max_at:"];
 /// `events_per_cycle`, `limit_cycle` and `fixed_point`: 1 if the run is
 /// labelled so, else 0) and its `object` table (`r_o_max`: the largest r_o of
 /// the run, `lam1_max_end`: the largest lam1 of its last frame, `r_o_at:T`:
-/// r_o at the frame nearest time T, within 1, `m_o_at:T` its m_o and
-/// `u_max_at:T` its largest fluid speed).
+/// r_o at the frame nearest time T, within 1, `m_o_at:T` its m_o,
+/// `u_max_at:T` its largest fluid speed and `f_r_at:T` the force on the
+/// object along the outward radius).
 pub fn observe_run(name: &str, dir: &Path) -> Result<Observed, AnalyzeError> {
     if let Some((what, t)) = TIMED
         .iter()
@@ -193,14 +195,22 @@ pub fn observe_run(name: &str, dir: &Path) -> Result<Observed, AnalyzeError> {
                 .iter()
                 .min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs()))
             {
-                Some(r) if (r.t - t).abs() <= 1.0 => Observed::of(
-                    match what {
-                        "r_o_at:" => r.r,
-                        "m_o_at:" => r.m_o,
-                        _ => r.u_max,
+                Some(r) if (r.t - t).abs() <= 1.0 => match what {
+                    "r_o_at:" => Observed::of(r.r, None),
+                    "m_o_at:" => Observed::of(r.m_o, None),
+                    "u_max_at:" => Observed::of(r.u_max, None),
+                    // the force along the outward radius through the
+                    // object's centre (the wall-ward force)
+                    _ => match (r.f_x, r.f_y) {
+                        (Some(fx), Some(fy)) if r.r > 0.0 => {
+                            Observed::of((fx * r.x + fy * r.y) / r.r, None)
+                        }
+                        (Some(_), Some(_)) => {
+                            Observed::none("the object is at the centre: no radial direction")
+                        }
+                        _ => Observed::none("the object table has no force (no /object messages)"),
                     },
-                    None,
-                ),
+                },
                 _ => Observed::none(format!("the run has no frame within 1 of t = {t}")),
             },
         );
@@ -334,6 +344,8 @@ mod tests {
             n_plus: 0,
             n_minus: 0,
             n_other: 0,
+            f_x: Some(2.0 * r),
+            f_y: Some(0.0),
         };
         let rows = [
             row(0, 0.3, 1.0, 0.01),
@@ -351,6 +363,8 @@ mod tests {
         assert_eq!(value("u_max_at:1.4"), Some(0.02));
         assert_eq!(value("r_o_at:2"), Some(0.5));
         assert_eq!(value("m_o_at:0"), Some(1.0));
+        // f = (2 r, 0) at x_o = (r, 0): radial force 2 r
+        assert_eq!(value("f_r_at:2"), Some(1.0));
         let far = observe_run("u_max_at:5", dir.path()).unwrap();
         assert_eq!(far.value, None);
         assert!(far.missing.unwrap().contains("no frame within 1 of t = 5"));

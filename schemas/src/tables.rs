@@ -313,6 +313,12 @@ table!(
     n_minus: u32,
     /// Number of cells of any other nonzero charge (should be 0).
     n_other: u32,
+    /// Force the fluid exerts on the object (the sum of its pressure,
+    /// viscous and active parts, from the `/object` message nearest the
+    /// frame), x; null without `/object` messages.
+    f_x: Option<f64>,
+    /// The same, y.
+    f_y: Option<f64>,
 });
 
 table!(

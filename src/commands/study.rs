@@ -43,7 +43,8 @@ enum StudyCommand {
     /// observable: the precision study (finished runs reused), then the
     /// cheapest run with the exact closure within the tolerance, its time
     /// step raised and its closure changed where the study shows that
-    /// moves the observable by less than a tenth of the tolerance; that
+    /// moves the observable by less than a tenth of the tolerance and than
+    /// what the run's own error leaves of it; that
     /// configuration is run and its error and cost written beside the
     /// scene's own (recommend.md).
     Recommend(PrecisionArgs),
@@ -109,8 +110,9 @@ pub struct PrecisionArgs {
     pub scenario: PathBuf,
     /// An observable whose error is charted (repeatable): r_eq, r_o_max
     /// (the overshoot of a fixed point), period, amplitude, settle_time,
-    /// m_o, events_per_cycle, lam1_max_end, r_o_at:T, m_o_at:T or
-    /// u_max_at:T (the largest fluid speed; model time T) [default: r_eq].
+    /// m_o, events_per_cycle, lam1_max_end, r_o_at:T, m_o_at:T,
+    /// u_max_at:T (the largest fluid speed) or f_r_at:T (the force on the
+    /// object along the outward radius; model time T) [default: r_eq].
     #[arg(long = "observable", value_name = "OBS")]
     pub observables: Vec<String>,
     /// The families laddered, comma-separated: `mesh` (n_theta x n_r times
@@ -304,7 +306,7 @@ fn check_observable(name: &str) -> anyhow::Result<()> {
         Some(t) => bail!("--observable {name}: `{t}` is not a time (model time units)"),
         None if OBSERVABLES.contains(&name) => Ok(()),
         None => bail!(
-            "--observable {name}: not an observable (allowed: {}, r_o_at:T, m_o_at:T, u_max_at:T)",
+            "--observable {name}: not an observable (allowed: {}, r_o_at:T, m_o_at:T, u_max_at:T, f_r_at:T)",
             OBSERVABLES.join(", ")
         ),
     }
@@ -612,37 +614,41 @@ pub fn recommend(a: PrecisionArgs) -> anyhow::Result<ExitCode> {
         return Ok(ExitCode::from(1));
     };
     let mut pick = choice_of(best);
-    // 2. the largest step whose change of the observable, against the
-    // family's smallest step, is below tol / 10
+    // what the error may still grow by: tol less the run's own error; a
+    // change of step or closure may take a tenth of tol at most, and no
+    // more than is left
+    let mut slack = tol - best.error.unwrap_or(tol);
     let in_family =
         |f: &str| -> Vec<&&PrecisionRow> { rows.iter().filter(|r| r.family == f).collect() };
+    // 2. the largest step whose change of the observable from the pick's
+    // own step (in the dt family) fits
     let dts = in_family("dt");
-    if let Some(finest) = dts.iter().min_by(|x, y| x.dt.total_cmp(&y.dt)) {
-        let v0 = finest.value.unwrap_or(f64::NAN);
-        if let Some(r) = dts
+    if let Some(own) = dts.iter().find(|r| r.dt == pick.dt).and_then(|r| r.value)
+        && let Some((r, change)) = dts
             .iter()
-            .filter(|r| r.value.is_some_and(|v| (v - v0).abs() <= tol / 10.0))
-            .max_by(|x, y| x.dt.total_cmp(&y.dt))
-            && r.dt > pick.dt
-        {
-            pick.dt = r.dt;
-        }
+            .filter(|r| r.dt > pick.dt)
+            .filter_map(|r| r.value.map(|v| (r, (v - own).abs())))
+            .filter(|(_, change)| *change <= (tol / 10.0).min(slack))
+            .max_by(|x, y| x.0.dt.total_cmp(&y.0.dt))
+    {
+        pick.dt = r.dt;
+        slack -= change;
     }
-    // 3. the cheapest closure whose change against the exact one is below
-    // tol / 10
+    // 3. the cheapest closure whose change from the exact one fits
     let closures = in_family("closure");
     if let Some(exact) = closures
         .iter()
         .find(|r| r.closure == ClosureModel::Bingham.name())
-    {
-        let v0 = exact.value.unwrap_or(f64::NAN);
-        if let Some(r) = closures
+        .and_then(|r| r.value)
+        && let Some(r) = closures
             .iter()
-            .filter(|r| r.value.is_some_and(|v| (v - v0).abs() <= tol / 10.0))
+            .filter(|r| {
+                r.value
+                    .is_some_and(|v| (v - exact).abs() <= (tol / 10.0).min(slack))
+            })
             .min_by(|x, y| cpu(x).total_cmp(&cpu(y)))
-        {
-            pick.closure = choice_of(r).closure;
-        }
+    {
+        pick.closure = choice_of(r).closure;
     }
     // 4. run the pick (reused when the study has it) and measure it
     if let Err(code) = run_choices(&a, &study.scene, &[pick], &study.dir)? {
@@ -676,7 +682,8 @@ pub fn recommend(a: PrecisionArgs) -> anyhow::Result<ExitCode> {
          study with the exact closure within {tol:e} of the reference ({}), its time \
          step raised to the largest of the `dt` family, and its closure changed to the \
          cheapest of the `closure` family, where either moves {o} by at most {:e} (a \
-         tenth of the tolerance); then run. Errors are against the reference; cost is the simulation's CPU seconds.\n\n\
+         tenth of the tolerance) and by no more than the run's own error leaves of \
+         it; then run. Errors are against the reference; cost is the simulation's CPU seconds.\n\n\
          | configuration | run | {o} | error | within {tol:e} | CPU s |\n|---|---|---|---|---|---|\n",
         study.scene.name,
         a.scenario.display(),

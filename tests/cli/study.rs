@@ -168,7 +168,8 @@ fn study_precision_charts_each_run_against_the_reference() {
 
 /// `study recommend` picks the cheapest run within the tolerance, raises
 /// its step to the largest of the `dt` family that moves the observable by
-/// at most a tenth of the tolerance, runs that and reports it beside the
+/// at most a tenth of the tolerance and what the run's error leaves of it,
+/// runs that and reports it beside the
 /// scene's own; without --tol it says what is missing.
 #[test]
 fn study_recommend_runs_the_cheapest_configuration_within_the_tolerance() {
@@ -193,10 +194,11 @@ fn study_recommend_runs_the_cheapest_configuration_within_the_tolerance() {
         .min_by(|a, b| a.sim_cpu_s.unwrap().total_cmp(&b.sim_cpu_s.unwrap()))
         .unwrap();
     let dts: Vec<&&PrecisionRow> = done.iter().filter(|r| r.family == "dt").collect();
-    let finest = dts.iter().min_by(|a, b| a.dt.total_cmp(&b.dt)).unwrap();
+    let own = dts.iter().find(|r| r.dt == best.dt).unwrap().value.unwrap();
+    let slack = tol - best.error.unwrap();
     let dt = dts
         .iter()
-        .filter(|r| (r.value.unwrap() - finest.value.unwrap()).abs() <= tol / 10.0)
+        .filter(|r| (r.value.unwrap() - own).abs() <= (tol / 10.0).min(slack))
         .map(|r| r.dt)
         .fold(best.dt, f64::max);
     let pick = format!("k{}_{}x{}_dt{dt}", best.k, best.n_theta, best.n_r);

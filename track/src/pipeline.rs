@@ -128,6 +128,8 @@ impl FrameTracker {
             n_plus: o.n_plus,
             n_minus: o.n_minus,
             n_other: o.n_other,
+            f_x: None,
+            f_y: None,
         });
         Ok(())
     }
@@ -269,8 +271,9 @@ impl FrameTracker {
     }
 }
 
-/// Fills `u_x`, `u_y`, `omega` of the object rows: from the `/object`
-/// message nearest in time to each frame, or, if there are none, from finite
+/// Fills `u_x`, `u_y`, `omega` and the force of the object rows: from the
+/// `/object` message nearest in time to each frame, or, if there are none
+/// (the force then stays null), from finite
 /// differences of the frames' object centres (central inside, one-sided at
 /// the ends; `omega` then stays NaN: it is not recoverable from centres).
 pub fn fill_object_motion(rows: &mut [ObjectRow], objects: &[proto::ObjectState]) {
@@ -292,6 +295,8 @@ pub fn fill_object_motion(rows: &mut [ObjectRow], objects: &[proto::ObjectState]
             row.u_x = o.u_x;
             row.u_y = o.u_y;
             row.omega = o.omega;
+            row.f_x = Some(o.force_pressure_x + o.force_viscous_x + o.force_active_x);
+            row.f_y = Some(o.force_pressure_y + o.force_viscous_y + o.force_active_y);
         }
         return;
     }

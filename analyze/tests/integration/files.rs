@@ -66,6 +66,8 @@ fn write_run(dir: &Path, s: &RunSeries, event_times: &[f64], config: &str, hash:
             n_plus: s.n_plus[i] as u32,
             n_minus: s.n_minus[i] as u32,
             n_other: 0,
+            f_x: None,
+            f_y: None,
         })
         .collect();
     write_table(&dir.join("object.parquet"), &object, &meta).unwrap();

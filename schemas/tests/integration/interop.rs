@@ -86,6 +86,8 @@ fn python_mcap_and_pyarrow_read_what_we_write() {
             n_plus: 1,
             n_minus: 1,
             n_other: 0,
+            f_x: Some(-0.25),
+            f_y: None,
         })
         .collect();
     let meta = TableMeta::new("name = \"interop\"\n", "0123abcd");

@@ -47,6 +47,8 @@ fn object_rows_round_trip() {
                 n_plus: 2,
                 n_minus: 2,
                 n_other: 0,
+                f_x: Some(0.125 * i as f64),
+                f_y: None,
             })
             .collect(),
     );
@@ -219,6 +221,8 @@ fn wrong_corrupt_and_missing_tables_give_clear_errors() {
             n_plus: 0,
             n_minus: 0,
             n_other: 0,
+            f_x: None,
+            f_y: None,
         }],
         &meta(),
     )

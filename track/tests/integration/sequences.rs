@@ -227,6 +227,9 @@ fn minus_half_emitted_from_object() {
             y_o: xo.1,
             u_x: 0.001 * i as f64,
             omega: -0.002 * i as f64,
+            force_pressure_x: 0.5 * i as f64,
+            force_viscous_x: -0.25 * i as f64,
+            force_active_y: 0.125 * i as f64,
             ..Default::default()
         })
         .collect();
@@ -248,10 +251,12 @@ fn minus_half_emitted_from_object() {
     assert_eq!(t.tracks.len(), 1);
     assert_eq!(t.tracks[0].birth_kind, "object_emission");
     assert_eq!(t.tracks[0].death_kind, None);
-    // U and Omega from the nearest /object message (t = 0.1 i = 0.025 (4 i))
+    // U, Omega and the summed force from the nearest /object message
+    // (t = 0.1 i = 0.025 (4 i))
     for o in &t.objects {
         let j = (o.t / 0.025).round();
         assert!((o.u_x - 0.001 * j).abs() < 1e-12 && (o.omega + 0.002 * j).abs() < 1e-12);
+        assert_eq!((o.f_x, o.f_y), (Some(0.25 * j), Some(0.125 * j)), "{o:?}");
     }
 }
 
