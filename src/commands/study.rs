@@ -758,6 +758,14 @@ pub fn stability(a: StabilityArgs) -> anyhow::Result<ExitCode> {
     }
     let scene = super::sim::load_scenario(Some(&a.scenario), &a.sets, None)
         .with_context(|| format!("the scene {}", a.scenario.display()))?;
+    // a key or value the scene cannot take is a mistake on the command
+    // line, not a point of the map (a time step it cannot take is)
+    for v in &values {
+        let mut sets = a.sets.clone();
+        sets.push(format!("{key}={v}"));
+        super::sim::load_scenario(Some(&a.scenario), &sets, None)
+            .with_context(|| format!("--over {key}={v} (at the scene's own dt)"))?;
+    }
     let dts: Vec<f64> = if a.dt.is_empty() {
         [0.25, 0.5, 1.0, 2.0, 4.0, 8.0]
             .iter()

@@ -229,7 +229,7 @@ fn study_recommend_runs_the_cheapest_configuration_within_the_tolerance() {
 /// t = 20: the explicit alignment terms stiffen with zeta, so the largest
 /// step that runs through falls (1 at zeta = 0.5, 0.25 at 0.7, 0.125 at 2,
 /// measured), and every stop is the nodal lam1 guard, at the time the run
-/// reached; bad flags are named.
+/// reached; bad flags, keys and values are named before anything runs.
 #[test]
 fn study_stability_maps_where_runs_stop_and_how() {
     use activenem_schemas::tables::StabilityRow;
@@ -300,6 +300,8 @@ fn study_stability_maps_where_runs_stop_and_how() {
             "0.1,-1",
             "--dt -1: every time step must be finite and > 0",
         ),
+        ("--over", "physics.zetta=1,2", "unknown key `physics.zetta`"),
+        ("--over", "physics.zeta=0.7,-1", "--over physics.zeta=-1"),
     ] {
         let mut bad: Vec<&str> = args.to_vec();
         let i = bad.iter().position(|a| *a == flag).unwrap();
