@@ -10,7 +10,9 @@
 //! from the runs' tables ([`observe_run`]), never typed in.
 
 use crate::error::AnalyzeError;
-use activenem_schemas::tables::{ObjectRow, SummaryRow, ValidationRow, read_table, table_path};
+use activenem_schemas::tables::{
+    EventRow, ObjectRow, SummaryRow, ValidationRow, read_table, table_path,
+};
 use std::path::Path;
 
 /// The paper's reference values, as stored.
@@ -169,8 +171,15 @@ pub const OBSERVABLES: [&str; 10] = [
 ];
 
 /// The observables read at a time: `r_o_at:T`, `m_o_at:T`, `u_max_at:T`,
-/// `f_r_at:T`.
-pub const TIMED: [&str; 4] = ["r_o_at:", "m_o_at:", "u_max_at:", "f_r_at:"];
+/// `f_r_at:T`, `defects_at:T`, `events_by:T`.
+pub const TIMED: [&str; 6] = [
+    "r_o_at:",
+    "m_o_at:",
+    "u_max_at:",
+    "f_r_at:",
+    "defects_at:",
+    "events_by:",
+];
 
 /// Observable `name` of the run folder `dir`, from its `summary` table
 /// (its last row: the window that ends the run; the outcome's numbers: `r_eq` with its drift, `m_o`, `settle_time`,
@@ -179,8 +188,10 @@ pub const TIMED: [&str; 4] = ["r_o_at:", "m_o_at:", "u_max_at:", "f_r_at:"];
 /// labelled so, else 0) and its `object` table (`r_o_max`: the largest r_o of
 /// the run, `lam1_max_end`: the largest lam1 of its last frame, `r_o_at:T`:
 /// r_o at the frame nearest time T, within 1, `m_o_at:T` its m_o,
-/// `u_max_at:T` its largest fluid speed and `f_r_at:T` the force on the
-/// object along the outward radius).
+/// `u_max_at:T` its largest fluid speed, `f_r_at:T` the force on the
+/// object along the outward radius and `defects_at:T` the number of +-1/2
+/// defects in the bulk) and its `events` table (`events_by:T`: the number
+/// of defect events at times up to T).
 pub fn observe_run(name: &str, dir: &Path) -> Result<Observed, AnalyzeError> {
     if let Some((what, t)) = TIMED
         .iter()
@@ -190,6 +201,15 @@ pub fn observe_run(name: &str, dir: &Path) -> Result<Observed, AnalyzeError> {
             AnalyzeError::Observable(format!("`{name}`: not a time after the colon"))
         })?;
         let (rows, _) = read_table::<ObjectRow>(&table_path::<ObjectRow>(dir))?;
+        if what == "events_by:" {
+            // counted only where the run's frames reach T
+            if rows.last().is_none_or(|r| r.t < t - 1.0) {
+                return Ok(Observed::none(format!("the run does not reach t = {t}")));
+            }
+            let (events, _) = read_table::<EventRow>(&table_path::<EventRow>(dir))?;
+            let n = events.iter().filter(|e| e.t <= t).count();
+            return Ok(Observed::of(n as f64, None));
+        }
         return Ok(
             match rows
                 .iter()
@@ -199,6 +219,7 @@ pub fn observe_run(name: &str, dir: &Path) -> Result<Observed, AnalyzeError> {
                     "r_o_at:" => Observed::of(r.r, None),
                     "m_o_at:" => Observed::of(r.m_o, None),
                     "u_max_at:" => Observed::of(r.u_max, None),
+                    "defects_at:" => Observed::of(f64::from(r.n_plus + r.n_minus), None),
                     // the force along the outward radius through the
                     // object's centre (the wall-ward force)
                     _ => match (r.f_x, r.f_y) {
@@ -347,14 +368,37 @@ mod tests {
             f_x: Some(2.0 * r),
             f_y: Some(0.0),
         };
-        let rows = [
+        let mut rows = [
             row(0, 0.3, 1.0, 0.01),
             row(1, 0.4, 0.5, 0.02),
             row(2, 0.5, 0.0, 0.03),
         ];
+        (rows[1].n_plus, rows[1].n_minus) = (2, 3);
         write_table(
             &table_path::<ObjectRow>(dir.path()),
             &rows,
+            &TableMeta::new("", ""),
+        )
+        .unwrap();
+        let event = |t: f64| EventRow {
+            t,
+            frame: Some(t.ceil() as u64),
+            kind: "pair_formation".into(),
+            place: "bulk".into(),
+            track_a: Some(1),
+            track_b: Some(2),
+            x: 0.0,
+            y: 0.0,
+            dm_o: 0.0,
+            dm_wall: 0.0,
+            balanced: true,
+            travel: None,
+            why: None,
+            t_before: Some(t - 1.0),
+        };
+        write_table(
+            &table_path::<EventRow>(dir.path()),
+            &[event(0.5), event(1.5), event(2.0)],
             &TableMeta::new("", ""),
         )
         .unwrap();
@@ -368,6 +412,15 @@ mod tests {
         let far = observe_run("u_max_at:5", dir.path()).unwrap();
         assert_eq!(far.value, None);
         assert!(far.missing.unwrap().contains("no frame within 1 of t = 5"));
+        // the bulk's +-1/2 defects of the frame; the events up to T, T
+        // included
+        assert_eq!(value("defects_at:1"), Some(5.0));
+        assert_eq!(value("defects_at:2"), Some(0.0));
+        assert_eq!(value("events_by:1"), Some(1.0));
+        assert_eq!(value("events_by:2"), Some(3.0));
+        let beyond = observe_run("events_by:4", dir.path()).unwrap();
+        assert_eq!(beyond.value, None);
+        assert!(beyond.missing.unwrap().contains("does not reach t = 4"));
     }
 
     /// Every check of paper.json reads: a known observable, a paper value
