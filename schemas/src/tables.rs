@@ -492,7 +492,8 @@ table!(
     /// rung of a family of choices, its cost and its error against the
     /// study's reference run.
     PrecisionRow, "precision", {
-    /// The family the rung belongs to (`mesh`, `k`, `dt`, `reference`).
+    /// The family the rung belongs to (`mesh`, `k`, `k-mesh`, `dt`,
+    /// `closure`, `remedy`, `reference`).
     family: String,
     /// The rung's setting within its family (`32 x 6`, `k = 4`, ...).
     rung: String,
@@ -508,6 +509,10 @@ table!(
     dt: f64,
     /// The closure (`physics.closure`).
     closure: String,
+    /// The defect regime's remedy: `scene` (as the scene sets it), `no
+    /// projection` (dips and negative nodes stop the run), `no clustering`
+    /// (rays not clustered).
+    remedy: String,
     /// The run's state: done, failed, pending, running, interrupted.
     state: String,
     /// How a failed run failed (lam1 guard, NaN, contact, ...).

@@ -1,7 +1,8 @@
 //! `activenem study`: whole runs of a scene charted for cost against
 //! accuracy. `study precision` runs the scene over a ladder of choices
-//! (families: the mesh, the element order, the time step, the closure;
-//! each family varies one choice about the scene's own setting) and one
+//! (families: the mesh, the element order, the two traded against each
+//! other, the time step, the closure, the defect-regime remedy; each
+//! family varies one choice about the scene's own setting) and one
 //! reference run, the finest rung of every family at once, as one sweep (finished runs are reused), then
 //! writes each run's cost (CPU seconds of its simulation) and the error of
 //! each observable against the reference: `precision.parquet`,
@@ -34,7 +35,8 @@ pub struct StudyArgs {
 #[derive(Debug, clap::Subcommand)]
 enum StudyCommand {
     /// Work against precision for whole runs: the scene over a ladder of
-    /// meshes, element orders, time steps and closures, and a reference
+    /// meshes, element orders (alone and traded for elements), time steps,
+    /// closures and the defect-regime remedy, and a reference
     /// run finest in all; each run's CPU seconds against the error of each
     /// observable (precision.parquet, precision.md, one chart per
     /// observable; failed runs are marked with how they failed).
@@ -100,7 +102,7 @@ pub struct StabilityArgs {
 }
 
 /// The families a precision study can ladder.
-const FAMILIES: [&str; 4] = ["mesh", "k", "dt", "closure"];
+const FAMILIES: [&str; 6] = ["mesh", "k", "k-mesh", "dt", "closure", "remedy"];
 
 /// Arguments of `activenem study precision`.
 #[derive(Debug, clap::Args)]
@@ -111,20 +113,26 @@ pub struct PrecisionArgs {
     /// An observable whose error is charted (repeatable): r_eq, r_o_max
     /// (the overshoot of a fixed point), period, amplitude, settle_time,
     /// m_o, events_per_cycle, lam1_max_end, r_o_at:T, m_o_at:T,
-    /// u_max_at:T (the largest fluid speed) or f_r_at:T (the force on the
-    /// object along the outward radius; model time T) [default: r_eq].
+    /// u_max_at:T (the largest fluid speed), f_r_at:T (the force on the
+    /// object along the outward radius), defects_at:T (the bulk's +-1/2
+    /// defects) or events_by:T (defect events up to T; model time T)
+    /// [default: r_eq].
     #[arg(long = "observable", value_name = "OBS")]
     pub observables: Vec<String>,
     /// The families laddered, comma-separated: `mesh` (n_theta x n_r times
-    /// 2/3, 1, 4/3, 2), `k` (k - 1 to k + 1, within 2..=7), `dt` (dt times
-    /// 4, 2, 1, 1/2; 5 or 3 for the 4 where 4 dt does not divide
-    /// run.output_interval), `closure` (physics.closure: bingham,
-    /// fitted-12, fitted-6, quadratic).
+    /// 2/3, 1, 4/3, 2), `k` (k - 1 to k + 1, within 2..=7), `k-mesh` (order
+    /// traded for elements: k + 1 on the mesh times 1/2 and 2/3, k - 1 on
+    /// it times 4/3 and 2), `dt` (dt times 4, 2, 1, 1/2; 5 or 3 for the 4
+    /// where 4 dt does not divide run.output_interval), `closure`
+    /// (physics.closure: bingham, fitted-12, fitted-6, quadratic), `remedy`
+    /// (the defect regime's: interpolant dips and nodes a hair outside the
+    /// physical set not projected, dips = "stop" and node_dip_limit = 0;
+    /// and, where the scene clusters its rays, no clustering).
     #[arg(
         long,
         value_delimiter = ',',
         value_name = "LIST",
-        default_value = "mesh,k,dt,closure"
+        default_value = "mesh,k,k-mesh,dt,closure,remedy"
     )]
     pub families: Vec<String>,
     /// Scenario overrides for every run, e.g. `--set run.t_end=800`.
@@ -157,6 +165,56 @@ struct Choice {
     n_r: usize,
     dt: f64,
     closure: ClosureModel,
+    remedy: Remedy,
+}
+
+/// The defect regime's remedy in a run of the study: the scene's own, or
+/// one part of it taken away.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Remedy {
+    /// As the scene sets it.
+    Scene,
+    /// Interpolant dips stop the run (`dips = "stop"`) and so does every
+    /// negative node (`node_dip_limit = 0`).
+    NoProjection,
+    /// Rays neither clustered toward the far side nor at the contact point.
+    NoClustering,
+}
+
+impl Remedy {
+    const ALL: [Remedy; 3] = [Remedy::Scene, Remedy::NoProjection, Remedy::NoClustering];
+
+    /// The table's name of it.
+    fn name(self) -> &'static str {
+        match self {
+            Remedy::Scene => "scene",
+            Remedy::NoProjection => "no projection",
+            Remedy::NoClustering => "no clustering",
+        }
+    }
+
+    /// The run folder's suffix.
+    fn suffix(self) -> &'static str {
+        match self {
+            Remedy::Scene => "",
+            Remedy::NoProjection => "_noproject",
+            Remedy::NoClustering => "_nocluster",
+        }
+    }
+
+    fn sets(self) -> Vec<String> {
+        match self {
+            Remedy::Scene => Vec::new(),
+            Remedy::NoProjection => vec![
+                "discretisation.solver.dips=\"stop\"".into(),
+                "discretisation.solver.node_dip_limit=0".into(),
+            ],
+            Remedy::NoClustering => vec![
+                "discretisation.ray_clustering=0".into(),
+                "discretisation.contact_clustering=0".into(),
+            ],
+        }
+    }
 }
 
 impl Choice {
@@ -168,6 +226,7 @@ impl Choice {
             n_r: d.n_r as usize,
             dt: d.dt,
             closure: s.physics.closure,
+            remedy: Remedy::Scene,
         }
     }
 
@@ -179,19 +238,35 @@ impl Choice {
             other => format!("_{}", other.name()),
         };
         format!(
-            "k{}_{}x{}_dt{}{closure}",
-            self.k, self.n_theta, self.n_r, self.dt
+            "k{}_{}x{}_dt{}{closure}{}",
+            self.k,
+            self.n_theta,
+            self.n_r,
+            self.dt,
+            self.remedy.suffix()
         )
     }
 
     fn sets(&self) -> Vec<String> {
-        vec![
+        let mut v = vec![
             format!("discretisation.k={}", self.k),
             format!("discretisation.n_theta={}", self.n_theta),
             format!("discretisation.n_r={}", self.n_r),
             format!("discretisation.dt={}", self.dt),
             format!("physics.closure=\"{}\"", self.closure.name()),
-        ]
+        ];
+        v.extend(self.remedy.sets());
+        v
+    }
+
+    /// This choice on the mesh scaled by `m` each way (`n_theta` to a
+    /// multiple of 4).
+    fn scaled(self, m: f64) -> Self {
+        Self {
+            n_theta: rays(self.n_theta, m),
+            n_r: ((self.n_r as f64 * m).round() as usize).max(1),
+            ..self
+        }
     }
 }
 
@@ -210,10 +285,13 @@ fn rays(n_theta: usize, f: f64) -> usize {
 
 /// The ladder about the scene's choice `base`, and the reference: the
 /// finest rung of every family at once (k + 1, twice the elements each way,
-/// half the step), so no rung is finer than it in any choice.
+/// half the step, the scene's remedy), so no rung is finer than it in any
+/// choice. `clustered`: whether the scene clusters its rays (the remedy
+/// family then also runs without).
 fn ladder(
     base: Choice,
     output_interval: f64,
+    clustered: bool,
     families: &[String],
 ) -> anyhow::Result<(Vec<Rung>, Rung)> {
     let mut rungs = Vec::new();
@@ -221,11 +299,7 @@ fn ladder(
         match f.as_str() {
             "mesh" => {
                 for m in [2.0 / 3.0, 1.0, 4.0 / 3.0, 2.0] {
-                    let c = Choice {
-                        n_theta: rays(base.n_theta, m),
-                        n_r: ((base.n_r as f64 * m).round() as usize).max(1),
-                        ..base
-                    };
+                    let c = base.scaled(m);
                     rungs.push(Rung {
                         family: "mesh".into(),
                         label: format!("{} x {}", c.n_theta, c.n_r),
@@ -261,6 +335,37 @@ fn ladder(
                     });
                 }
             }
+            "k-mesh" => {
+                // the scene's own choice is the k and mesh families' rung
+                let traded = [(1, 0.5), (1, 2.0 / 3.0), (-1, 4.0 / 3.0), (-1, 2.0)];
+                for (dk, m) in traded {
+                    let k = base.k as i64 + dk;
+                    if k < 0 || !Resolution::K.contains(&(k as usize)) {
+                        continue;
+                    }
+                    let c = Choice {
+                        k: k as usize,
+                        ..base.scaled(m)
+                    };
+                    rungs.push(Rung {
+                        family: "k-mesh".into(),
+                        label: format!("k = {k}, {} x {}", c.n_theta, c.n_r),
+                        choice: c,
+                    });
+                }
+            }
+            "remedy" => {
+                for remedy in Remedy::ALL {
+                    if remedy == Remedy::NoClustering && !clustered {
+                        continue;
+                    }
+                    rungs.push(Rung {
+                        family: "remedy".into(),
+                        label: remedy.name().into(),
+                        choice: Choice { remedy, ..base },
+                    });
+                }
+            }
             "closure" => {
                 for closure in ClosureModel::ALL {
                     rungs.push(Rung {
@@ -282,6 +387,7 @@ fn ladder(
         n_r: base.n_r * 2,
         dt: base.dt / 2.0,
         closure: ClosureModel::Bingham,
+        remedy: Remedy::Scene,
     };
     let reference = Rung {
         family: "reference".into(),
@@ -306,7 +412,7 @@ fn check_observable(name: &str) -> anyhow::Result<()> {
         Some(t) => bail!("--observable {name}: `{t}` is not a time (model time units)"),
         None if OBSERVABLES.contains(&name) => Ok(()),
         None => bail!(
-            "--observable {name}: not an observable (allowed: {}, r_o_at:T, m_o_at:T, u_max_at:T, f_r_at:T)",
+            "--observable {name}: not an observable (allowed: {}, r_o_at:T, m_o_at:T, u_max_at:T, f_r_at:T, defects_at:T, events_by:T)",
             OBSERVABLES.join(", ")
         ),
     }
@@ -352,7 +458,9 @@ fn precision_study(a: &PrecisionArgs) -> anyhow::Result<Result<Study, ExitCode>>
     let scene = super::sim::load_scenario(Some(&a.scenario), &a.sets, None)
         .with_context(|| format!("the scene {}", a.scenario.display()))?;
     let base = Choice::of(&scene);
-    let (rungs, reference) = ladder(base, scene.run.output_interval, &a.families)?;
+    let clustered =
+        scene.discretisation.ray_clustering > 0.0 || scene.discretisation.contact_clustering > 0.0;
+    let (rungs, reference) = ladder(base, scene.run.output_interval, clustered, &a.families)?;
     let dir = a
         .out
         .output
@@ -399,6 +507,7 @@ fn precision_study(a: &PrecisionArgs) -> anyhow::Result<Result<Study, ExitCode>>
                 n_r: r.choice.n_r as u32,
                 dt: r.choice.dt,
                 closure: r.choice.closure.name().to_string(),
+                remedy: r.choice.remedy.name().to_string(),
                 state: st.state.as_str().to_string(),
                 failure: if st.state == State::Failed {
                     Some(st.failure.clone().unwrap_or_else(|| "failed".into()))
@@ -575,6 +684,10 @@ fn choice_of(r: &PrecisionRow) -> Choice {
             .into_iter()
             .find(|c| c.name() == r.closure)
             .unwrap_or_default(),
+        remedy: Remedy::ALL
+            .into_iter()
+            .find(|m| m.name() == r.remedy)
+            .unwrap_or(Remedy::Scene),
     }
 }
 
@@ -603,6 +716,7 @@ pub fn recommend(a: PrecisionArgs) -> anyhow::Result<ExitCode> {
         .filter(|r| {
             r.family != "reference"
                 && r.closure == ClosureModel::Bingham.name()
+                && r.remedy == Remedy::Scene.name()
                 && r.error.is_some_and(|e| e <= tol)
         })
         .min_by(|x, y| cpu(x).total_cmp(&cpu(y)))
@@ -975,7 +1089,8 @@ fn report(
 ) -> String {
     let mut s = format!(
         "# Work against precision: {}\n\nWritten by `activenem study precision {}`. \
-         Each family varies one choice about the scene's own ({}); the reference is {}. \
+         Each family varies one choice about the scene's own ({}; `k-mesh` trades the \
+         order for elements); the reference is {}. \
          Cost is the CPU seconds of each run's simulation (all threads; tracking and \
          analysis left out); the error is |value - reference|.\n",
         scene.name,
@@ -1038,9 +1153,10 @@ mod tests {
             n_r: 4,
             dt: 0.1,
             closure: ClosureModel::Bingham,
+            remedy: Remedy::Scene,
         };
         let fams: Vec<String> = FAMILIES.iter().map(|s| s.to_string()).collect();
-        let (rungs, reference) = ladder(base, 1.0, &fams).unwrap();
+        let (rungs, reference) = ladder(base, 1.0, false, &fams).unwrap();
         let of = |f: &str| -> Vec<Choice> {
             rungs
                 .iter()
@@ -1052,15 +1168,21 @@ mod tests {
         assert_eq!(mesh, [(16, 3), (24, 4), (32, 5), (48, 8)]);
         let ks: Vec<usize> = of("k").iter().map(|c| c.k).collect();
         assert_eq!(ks, [2, 3, 4]);
+        // order traded for elements: higher k on fewer, lower on more
+        let traded: Vec<(usize, usize, usize)> = of("k-mesh")
+            .iter()
+            .map(|c| (c.k, c.n_theta, c.n_r))
+            .collect();
+        assert_eq!(traded, [(4, 12, 2), (4, 16, 3), (2, 32, 5), (2, 48, 8)]);
         let dts: Vec<f64> = of("dt").iter().map(|c| c.dt).collect();
         assert_eq!(dts, [0.5, 0.2, 0.1, 0.05]);
         // from dt = 0.02, 4 dt = 0.08 is 12.5 steps per output interval of
         // 1: the coarsest rung is 5 dt
-        let (r02, _) = ladder(Choice { dt: 0.02, ..base }, 1.0, &fams).unwrap();
+        let (r02, _) = ladder(Choice { dt: 0.02, ..base }, 1.0, false, &fams).unwrap();
         let coarsest = r02.iter().find(|r| r.family == "dt").unwrap().choice.dt;
         assert!((coarsest - 0.1).abs() < 1e-15, "{coarsest}");
-        // every family holds the scene's own choice once
-        for f in FAMILIES {
+        // every family but the traded one holds the scene's own choice once
+        for f in FAMILIES.iter().filter(|f| **f != "k-mesh") {
             assert_eq!(of(f).iter().filter(|c| **c == base).count(), 1, "{f}");
         }
         assert_eq!(
@@ -1071,6 +1193,7 @@ mod tests {
                 n_r: 8,
                 dt: 0.05,
                 closure: ClosureModel::Bingham,
+                remedy: Remedy::Scene,
             }
         );
         let closures: Vec<String> = of("closure").iter().map(Choice::name).collect();
@@ -1084,7 +1207,28 @@ mod tests {
             ]
         );
         assert_eq!(base.name(), "k3_24x4_dt0.1");
-        let err = ladder(base, 1.0, &["grading".to_string()]).unwrap_err();
+        // the remedy: without clustering in the scene, only the projection
+        // is taken away; with it, the clustering too
+        let remedies: Vec<String> = of("remedy").iter().map(Choice::name).collect();
+        assert_eq!(remedies, ["k3_24x4_dt0.1", "k3_24x4_dt0.1_noproject"]);
+        let (clustered, _) = ladder(base, 1.0, true, &["remedy".to_string()]).unwrap();
+        let names: Vec<String> = clustered.iter().map(|r| r.choice.name()).collect();
+        assert_eq!(
+            names,
+            [
+                "k3_24x4_dt0.1",
+                "k3_24x4_dt0.1_noproject",
+                "k3_24x4_dt0.1_nocluster"
+            ]
+        );
+        let sets = Choice {
+            remedy: Remedy::NoProjection,
+            ..base
+        }
+        .sets();
+        assert!(sets.contains(&"discretisation.solver.dips=\"stop\"".to_string()));
+        assert!(sets.contains(&"discretisation.solver.node_dip_limit=0".to_string()));
+        let err = ladder(base, 1.0, false, &["grading".to_string()]).unwrap_err();
         assert!(
             err.to_string().contains("`grading` is not a family"),
             "{err}"
