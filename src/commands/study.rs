@@ -968,14 +968,25 @@ pub fn stability(a: StabilityArgs) -> anyhow::Result<ExitCode> {
             });
         }
     }
+    // a parameter with any value that is not a number is mapped by name
+    let categories: Vec<String> = if rows.iter().any(|r| r.x.is_none()) {
+        values
+            .iter()
+            .map(|v| v.trim_matches('"').to_string())
+            .collect()
+    } else {
+        Vec::new()
+    };
     let points: Vec<StabilityPoint> = rows
         .iter()
         .filter(|r| r.state == "done" || r.state == "failed")
         .filter(|r| r.failure.as_deref() != Some("invalid scenario"))
         .map(|r| StabilityPoint {
-            // values that are not numbers are placed by their order
-            x: r.x
-                .unwrap_or_else(|| values.iter().position(|v| *v == r.value).unwrap_or(0) as f64),
+            // values by name are placed by their order
+            x: match r.x {
+                Some(x) if categories.is_empty() => x,
+                _ => values.iter().position(|v| *v == r.value).unwrap_or(0) as f64,
+            },
             dt: r.dt,
             failure: r.failure.clone(),
         })
@@ -990,6 +1001,7 @@ pub fn stability(a: StabilityArgs) -> anyhow::Result<ExitCode> {
         &points,
         key,
         &format!("{}: where runs to t = {t_end} stop", scene.name),
+        &categories,
         &stem,
     )?;
     let md = dir.join("stability.md");

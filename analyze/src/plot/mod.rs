@@ -552,6 +552,7 @@ struct StabilityMap<'a> {
     points: &'a [StabilityPoint],
     x_label: &'a str,
     title: &'a str,
+    categories: &'a [String],
 }
 
 impl Figure for StabilityMap<'_> {
@@ -578,15 +579,32 @@ impl Figure for StabilityMap<'_> {
             .y_label_area_size(70)
             .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
             .map_err(s)?;
-        chart
-            .configure_mesh()
-            .x_desc(self.x_label)
+        // values that are names sit at 0, 1, 2, ...: each tick says its name
+        let names = self.categories;
+        let x_formatter = |v: &f64| -> String {
+            if names.is_empty() {
+                return format!("{v}");
+            }
+            let i = v.round();
+            if (v - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < names.len() {
+                names[i as usize].clone()
+            } else {
+                String::new()
+            }
+        };
+        let mut mesh = chart.configure_mesh();
+        mesh.x_desc(self.x_label)
             .y_desc("time step dt")
             .label_style(("sans-serif", 14))
             .y_labels(6)
             .y_label_formatter(&|v| format!("{v:.3}"))
-            .draw()
-            .map_err(s)?;
+            .x_label_formatter(&x_formatter);
+        if !names.is_empty() {
+            // one tick per whole number of the padded range, so each name
+            // gets its own
+            mesh.x_labels(((x1 - x0).ceil() as usize + 1).max(2));
+        }
+        mesh.draw().map_err(s)?;
         // the largest dt that ran through, per value, as a line
         let mut xs: Vec<f64> = pts.iter().map(|p| p.x).collect();
         xs.sort_by(f64::total_cmp);
@@ -644,12 +662,15 @@ impl Figure for StabilityMap<'_> {
 
 /// A stability map: each run at (parameter value, dt) as a dot when it ran
 /// to its end and a cross coloured by how it failed, with the largest dt
-/// that ran through per value; dt on a log axis. Saved as
+/// that ran through per value; dt on a log axis. `categories`: the names of
+/// values that are not numbers, placed at 0, 1, 2, ... and written at
+/// their ticks (empty for a numeric parameter). Saved as
 /// `<path_stem>.svg` and `.png`.
 pub fn stability_map(
     points: &[StabilityPoint],
     x_label: &str,
     title: &str,
+    categories: &[String],
     path_stem: &Path,
 ) -> Result<Vec<PathBuf>, AnalyzeError> {
     save(
@@ -657,8 +678,71 @@ pub fn stability_map(
             points,
             x_label,
             title,
+            categories,
         },
         path_stem,
         (900, 650),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A parameter whose values are names is drawn one value per tick,
+    /// each tick written with its name; a numeric one with numbers.
+    #[test]
+    fn a_stability_map_by_name_writes_each_name_at_its_tick() {
+        let dir = tempfile::tempdir().unwrap();
+        let pts = |n: usize| -> Vec<StabilityPoint> {
+            (0..n)
+                .flat_map(|i| {
+                    [
+                        StabilityPoint {
+                            x: i as f64,
+                            dt: 0.1,
+                            failure: None,
+                        },
+                        StabilityPoint {
+                            x: i as f64,
+                            dt: 0.4,
+                            failure: Some("lam1 guard (node)".into()),
+                        },
+                    ]
+                })
+                .collect()
+        };
+        let names = ["bingham".to_string(), "quadratic".to_string()];
+        let files = stability_map(
+            &pts(2),
+            "physics.closure",
+            "by name",
+            &names,
+            &dir.path().join("named"),
+        )
+        .unwrap();
+        let svg = std::fs::read_to_string(
+            files
+                .iter()
+                .find(|p| p.extension().unwrap() == "svg")
+                .unwrap(),
+        )
+        .unwrap();
+        // plotters writes each text's content on a line of its own
+        let texts = |svg: &str, t: &str| svg.lines().filter(|l| l.trim() == t).count();
+        for n in &names {
+            assert_eq!(texts(&svg, n), 1, "{n}");
+        }
+        let files =
+            stability_map(&pts(2), "k", "numeric", &[], &dir.path().join("numeric")).unwrap();
+        let svg = std::fs::read_to_string(
+            files
+                .iter()
+                .find(|p| p.extension().unwrap() == "svg")
+                .unwrap(),
+        )
+        .unwrap();
+        assert_eq!(texts(&svg, "bingham"), 0);
+        assert_eq!(texts(&svg, "stopped: lam1 guard (node)"), 1);
+    }
 }
