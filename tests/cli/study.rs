@@ -160,7 +160,8 @@ fn study_precision_charts_each_run_against_the_reference() {
     );
     assert!(!o.status.success());
     assert!(
-        stderr(&o).contains("`grading` is not a family (allowed: mesh, k, k-mesh, dt, closure, remedy)"),
+        stderr(&o)
+            .contains("`grading` is not a family (allowed: mesh, k, k-mesh, dt, closure, remedy)"),
         "{}",
         stderr(&o)
     );
