@@ -536,7 +536,12 @@ fn precision_study(a: &PrecisionArgs) -> anyhow::Result<Result<Study, ExitCode>>
             .filter(|r| &r.observable == o && r.family != "reference")
             .filter_map(|r| {
                 Some(WorkPrecisionPoint {
-                    method: r.family.clone(),
+                    // the traded family is two lines, one per order
+                    method: if r.family == "k-mesh" {
+                        format!("k-mesh, k = {}", r.k)
+                    } else {
+                        r.family.clone()
+                    },
                     cost: r.sim_cpu_s?,
                     error: r.error.unwrap_or(f64::NAN),
                     failure: r.failure.clone(),

@@ -11,15 +11,16 @@ use std::path::PathBuf;
 
 /// The paper's fixed point: alpha = 5, zeta = 0.7, d_T = 0.01, radial
 /// m_o = +1 start at x_o = (-0.3, 0) with lam1 = 0.499
-/// (`data/scenarios/circle_fixed_point.toml`: k = 3, 24 x 4 elements,
-/// dt = 0.1, t_end = 1500; dt = 0.02 gives the same r_eq to 2e-9).
+/// (`data/scenarios/circle_fixed_point.toml`: k = 4, 16 x 3 elements,
+/// dt = 0.2, t_end = 1500, the configuration `activenem study recommend`
+/// finds for r_eq to 1e-4).
 ///
 /// Checks: the bulk orders to lam1 in [0.016, 0.026] (by t = 20 here; the
 /// paper says t = 2, docs/model.md explains why ~10 is expected), the object
 /// overshoots to r_o ~ 0.92 and settles at r_eq = 0.855 +- 0.005 with m_o = +1.
 ///
-/// Run time: 24 s on the 2-core development machine (15,000 steps,
-/// 2026-12-15).
+/// Run time: 26 s on the 2-core development machine with three other
+/// runs on it (7,500 steps, 2026-12-21).
 #[test]
 #[ignore]
 fn the_fixed_point_of_the_paper() {
