@@ -107,16 +107,18 @@ fn window_stats(f: &[(f64, f64)], t0: f64, t1: f64) -> (f64, f64) {
 }
 
 /// Object held fixed at r_o = 0.85 (`circle_held_r085.toml`, k = 3,
-/// 24 x 4, dt = 0.02) from the radial start: the m_o = +1 state is steady.
-/// Measured to t = 1500 (`activenem run data/scenarios/circle_held_r085.toml
-/// --set run.t_end=1500`, 2026-12-15): wall-ward force +2.95 +- 0.41 over
+/// 24 x 4, dt = 0.1) from the radial start: the m_o = +1 state is steady.
+/// Measured to t = 1500 at dt = 0.02 (`activenem run
+/// data/scenarios/circle_held_r085.toml --set run.t_end=1500 --set
+/// discretisation.dt=0.02`, 2026-12-15): wall-ward force +2.95 +- 0.41 over
 /// [200, 400), +0.414 +- 0.021 over [800, 1000), +0.3731 +- 6.2e-4 over
 /// [1200, 1500) (towards the wall, as it must be below r_eq = 0.853 of the
 /// free object, and decaying to a constant); m_o = +1 and no defects
-/// throughout; max lam1 0.098 at the end.
+/// throughout; max lam1 0.098 at the end. At the scene's dt = 0.1 this
+/// test's run gives +0.41409 +- 2.1e-2 and +0.37314 +- 6.2e-4.
 ///
-/// Run time: about a minute (75,000 steps; this and the r_o = 0.86 test
-/// together took 88 s on the 2-core machine, 2026-12-15).
+/// Run time: 56 s on the 2-core machine with three other runs on it
+/// (15,000 steps, 2026-12-21).
 #[test]
 #[ignore]
 fn held_at_0_85_the_radial_state_is_steady() {
