@@ -583,7 +583,7 @@ impl Figure for StabilityMap<'_> {
         let names = self.categories;
         let x_formatter = |v: &f64| -> String {
             if names.is_empty() {
-                return format!("{v}");
+                return tick(*v);
             }
             let i = v.round();
             if (v - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < names.len() {
@@ -657,6 +657,21 @@ impl Figure for StabilityMap<'_> {
         }
         legend(&mut chart, SeriesLabelPosition::LowerRight)?;
         Ok(())
+    }
+}
+
+/// A tick label: `v` to 6 significant digits, trailing zeros dropped (so a
+/// tick at 0.7 + 1e-16 reads 0.7).
+fn tick(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let decimals = (5 - v.abs().log10().floor() as i32).max(0) as usize;
+    let s = format!("{v:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
     }
 }
 
@@ -743,6 +758,10 @@ mod tests {
         )
         .unwrap();
         assert_eq!(texts(&svg, "bingham"), 0);
+        assert_eq!(tick(0.7000000000000001), "0.7");
+        assert_eq!(tick(1.2000000000000002), "1.2");
+        assert_eq!(tick(1e-3), "0.001");
+        assert_eq!(tick(250.0), "250");
         assert_eq!(texts(&svg, "stopped: lam1 guard (node)"), 1);
     }
 }
