@@ -11,6 +11,7 @@ flow is linear in it). Extra fixed points may be given as ZETA:R_EQ:LABEL.
 
   python3 scripts/aligned_vs_full.py RAMP_RUN_DIR ALIGNED_R_EQ OUT_STEM [ZETA:R_EQ:LABEL ...]
 """
+import os
 import sys
 import tomllib
 
@@ -55,7 +56,11 @@ def main():
     ax.legend(fontsize=8, loc="lower right")
     fig.tight_layout()
     for ext in ("png", "svg"):
-        fig.savefig(f"{stem}.{ext}", dpi=110)
+        # written beside the target, then renamed over it: an old figure
+        # stays whole until the new one is
+        tmp = f"{stem}.tmp.{ext}"
+        fig.savefig(tmp, dpi=110)
+        os.replace(tmp, f"{stem}.{ext}")
     print(f"{stem}.png, {stem}.svg: {len(zs)} ramp frames, r from {min(rs):.5f} to {max(rs):.5f}")
 
 
