@@ -728,35 +728,20 @@ mod tests {
                 .collect()
         };
         let names = ["bingham".to_string(), "quadratic".to_string()];
-        let files = stability_map(
-            &pts(2),
-            "physics.closure",
-            "by name",
-            &names,
-            &dir.path().join("named"),
-        )
-        .unwrap();
-        let svg = std::fs::read_to_string(
-            files
-                .iter()
-                .find(|p| p.extension().unwrap() == "svg")
-                .unwrap(),
-        )
-        .unwrap();
+        // the map's SVG as text
+        let svg_of = |x_label: &str, categories: &[String], stem: &str| -> String {
+            let files =
+                stability_map(&pts(2), x_label, "map", categories, &dir.path().join(stem)).unwrap();
+            let svg = files.iter().find(|p| p.extension().unwrap() == "svg");
+            std::fs::read_to_string(svg.unwrap()).unwrap()
+        };
+        let svg = svg_of("physics.closure", &names, "named");
         // plotters writes each text's content on a line of its own
         let texts = |svg: &str, t: &str| svg.lines().filter(|l| l.trim() == t).count();
         for n in &names {
             assert_eq!(texts(&svg, n), 1, "{n}");
         }
-        let files =
-            stability_map(&pts(2), "k", "numeric", &[], &dir.path().join("numeric")).unwrap();
-        let svg = std::fs::read_to_string(
-            files
-                .iter()
-                .find(|p| p.extension().unwrap() == "svg")
-                .unwrap(),
-        )
-        .unwrap();
+        let svg = svg_of("k", &[], "numeric");
         assert_eq!(texts(&svg, "bingham"), 0);
         assert_eq!(tick(0.7000000000000001), "0.7");
         assert_eq!(tick(1.2000000000000002), "1.2");
