@@ -411,10 +411,14 @@ fn check_observable(name: &str) -> anyhow::Result<()> {
         Some(t) if t.parse::<f64>().is_ok_and(f64::is_finite) => Ok(()),
         Some(t) => bail!("--observable {name}: `{t}` is not a time (model time units)"),
         None if OBSERVABLES.contains(&name) => Ok(()),
-        None => bail!(
-            "--observable {name}: not an observable (allowed: {}, r_o_at:T, m_o_at:T, u_max_at:T, f_r_at:T, defects_at:T, events_by:T)",
-            OBSERVABLES.join(", ")
-        ),
+        None => {
+            let timed: Vec<String> = TIMED.iter().map(|p| format!("{p}T")).collect();
+            bail!(
+                "--observable {name}: not an observable (allowed: {}, {})",
+                OBSERVABLES.join(", "),
+                timed.join(", ")
+            )
+        }
     }
 }
 
