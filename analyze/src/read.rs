@@ -70,7 +70,7 @@ fn open(path: &Path) -> Result<ParquetRecordBatchReaderBuilder<File>, AnalyzeErr
         message,
     };
     let file = File::open(path).map_err(|e| unreadable(e.to_string()))?;
-    ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| unreadable(e.to_string()))
+    activenem_schemas::tables::open_parquet(file).map_err(unreadable)
 }
 
 /// Which kind of column a table needs.

@@ -611,6 +611,40 @@ pub fn write_table_staged<R: TableRow>(
     Ok(())
 }
 
+/// Opens a Parquet file for reading by record batches, after checking that
+/// every column chunk the footer names lies inside the file.
+///
+/// The parquet crate asserts (panics) on a negative chunk offset or length
+/// when it plans the reads, and a corrupt or hostile footer can hold one;
+/// here it is an error naming the row group, the column and the range.
+/// Every reader of Parquet in the workspace opens its files through this.
+pub fn open_parquet(
+    file: File,
+) -> Result<parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder<File>, String> {
+    let len = file.metadata().map_err(|e| e.to_string())?.len();
+    let builder = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file)
+        .map_err(|e| e.to_string())?;
+    for (g, group) in builder.metadata().row_groups().iter().enumerate() {
+        for (c, chunk) in group.columns().iter().enumerate() {
+            let start = chunk
+                .dictionary_page_offset()
+                .unwrap_or(chunk.data_page_offset());
+            let size = chunk.compressed_size();
+            let inside = u64::try_from(start)
+                .ok()
+                .zip(u64::try_from(size).ok())
+                .and_then(|(s, n)| s.checked_add(n))
+                .is_some_and(|end| end <= len);
+            if !inside {
+                return Err(format!(
+                    "row group {g}, column {c}: the footer puts the column chunk at offset {start}, length {size}, outside the file's 0..{len} bytes"
+                ));
+            }
+        }
+    }
+    Ok(builder)
+}
+
 /// Reads a table written by [`write_table`] (or any Parquet file with the
 /// same columns); a table of a newer schema version than this build's is
 /// an error, not a guess.
@@ -623,8 +657,10 @@ pub fn read_table<R: TableRow>(path: &Path) -> Result<(Vec<R>, TableMeta), Table
         path: path.to_path_buf(),
         message: e.to_string(),
     };
-    let builder =
-        parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file).map_err(pq)?;
+    let builder = open_parquet(file).map_err(|message| TableError::Parquet {
+        path: path.to_path_buf(),
+        message,
+    })?;
     let meta = TableMeta::from_map(builder.schema().metadata().iter());
     if meta.schema_version > SCHEMA_VERSION {
         return Err(TableError::Mismatch {

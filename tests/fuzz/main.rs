@@ -15,9 +15,12 @@
 //!   corpus (`tests/fuzz/corpus`, the shipped scenes and sweeps) and every
 //!   reproducer in `tests/fuzz/regressions/<target>/` (inputs that once
 //!   crashed a reader), a fraction of a second.
-//! - `fuzz_every_reader` (ignored; `.ci/run` runs it): mutants for
-//!   `ACTIVENEM_FUZZ_SECONDS` seconds per target (default 20) from seed
-//!   `ACTIVENEM_FUZZ_SEED` (default 1), printing the count per target. An
+//! - `fuzz_every_reader` (ignored; `.ci/run` runs it): a fixed number of
+//!   mutants per target (about 20 s each on a 2-core CI machine; times
+//!   `ACTIVENEM_FUZZ_SCALE`, default 1) from seed `ACTIVENEM_FUZZ_SEED`
+//!   (default 1), printing the count and the time per target. A count, not
+//!   a time budget, so that the campaign tries the same inputs on a fast
+//!   machine and a slow one, and passes or fails alike on both. An
 //!   input that panics is saved to `tests/fuzz/regressions/<target>/` and
 //!   fails the test; the input being tried is kept in
 //!   `$CARGO_TARGET_TMPDIR/fuzz-current-<target>` so that an abort (an
@@ -30,7 +33,7 @@ use activenem_schemas::tables::{EventRow, ObjectRow, SummaryRow, read_table};
 use prost::Message as _;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// SplitMix64: a small, fixed, well-mixed generator.
 struct Rng(u64);
@@ -450,6 +453,8 @@ type Reader = Box<dyn Fn(&[u8]) -> bool>;
 /// A reader under test: its name, its seeds, its mutator, the call.
 struct Target {
     name: &'static str,
+    /// Mutants tried per campaign at scale 1 (about 20 s on CI's machine).
+    mutants: u64,
     seeds: Vec<Vec<u8>>,
     mutate: fn(&mut Rng, &mut Vec<u8>),
     run: Reader,
@@ -481,12 +486,14 @@ fn targets() -> Vec<Target> {
     vec![
         Target {
             name: "mcap",
+            mutants: 9_000,
             seeds: vec![smoke, plain, lz4],
             mutate: mutate_mcap,
             run: Box::new(target_mcap),
         },
         Target {
             name: "parquet",
+            mutants: 60_000,
             seeds: ["object.parquet", "summary.parquet", "events.parquet"]
                 .iter()
                 .map(|n| corpus(n))
@@ -496,18 +503,21 @@ fn targets() -> Vec<Target> {
         },
         Target {
             name: "scenario",
+            mutants: 80_000,
             seeds: scenes,
             mutate: mutate_toml,
             run: Box::new(target_scenario),
         },
         Target {
             name: "sweep",
+            mutants: 100_000,
             seeds: sweeps,
             mutate: mutate_toml,
             run: Box::new(target_sweep),
         },
         Target {
             name: "checkpoint",
+            mutants: 30_000,
             seeds: vec![ck],
             mutate: mutate_checkpoint,
             run: Box::new(move |b| target_checkpoint(&scenario, b)),
@@ -575,12 +585,13 @@ fn corpus_and_reproducers_are_handled() {
 }
 
 #[test]
-#[ignore = "the fuzz campaign: ACTIVENEM_FUZZ_SECONDS per target (default 20); .ci/run runs it"]
+#[ignore = "the fuzz campaign: a fixed count of mutants per target (times ACTIVENEM_FUZZ_SCALE, default 1); .ci/run runs it"]
 fn fuzz_every_reader() {
-    let seconds: f64 = std::env::var("ACTIVENEM_FUZZ_SECONDS")
+    let scale: f64 = std::env::var("ACTIVENEM_FUZZ_SCALE")
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(20.0);
+        .filter(|s: &f64| s.is_finite() && *s >= 0.0)
+        .unwrap_or(1.0);
     let seed: u64 = std::env::var("ACTIVENEM_FUZZ_SEED")
         .ok()
         .and_then(|s| s.parse().ok())
@@ -593,7 +604,8 @@ fn fuzz_every_reader() {
         let current = current_dir.join(format!("fuzz-current-{}", t.name));
         let start = Instant::now();
         let (mut tried, mut accepted) = (0u64, 0u64);
-        while start.elapsed() < Duration::from_secs_f64(seconds) {
+        let mutants = (t.mutants as f64 * scale).round() as u64;
+        while tried < mutants {
             let mut input = t.seeds[rng.below(t.seeds.len())].clone();
             // a few rounds of mutation on one seed
             for _ in 0..1 + rng.below(3) {
