@@ -11,7 +11,6 @@ flow is linear in it). Extra fixed points may be given as ZETA:R_EQ:LABEL.
 
   python3 scripts/aligned_vs_full.py RAMP_RUN_DIR ALIGNED_R_EQ OUT_STEM [ZETA:R_EQ:LABEL ...]
 """
-import os
 import sys
 import tomllib
 
@@ -21,6 +20,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import matplotlib.ticker
 import pyarrow.parquet as pq
+
+import figsave
 
 
 def main():
@@ -55,12 +56,7 @@ def main():
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8, loc="lower right")
     fig.tight_layout()
-    for ext in ("png", "svg"):
-        # written beside the target, then renamed over it: an old figure
-        # stays whole until the new one is
-        tmp = f"{stem}.tmp.{ext}"
-        fig.savefig(tmp, dpi=110)
-        os.replace(tmp, f"{stem}.{ext}")
+    figsave.save(fig, stem, dpi=110)
     print(f"{stem}.png, {stem}.svg: {len(zs)} ramp frames, r from {min(rs):.5f} to {max(rs):.5f}")
 
 

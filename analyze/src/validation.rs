@@ -5,7 +5,9 @@
 //! the case it is read from (a run of `data/validation/suite.toml`, or the
 //! sharply aligned model), the observable, the paper's value (a key of the
 //! same file, so every number is stored once), the tolerance on
-//! `|ours - paper|`, the sentence or figure of the paper it comes from, and,
+//! `|ours - paper|` (or, for a check with `"compare": "beyond"`, the least
+//! `|ours - paper|` that passes: the paper says the value is *not* its
+//! number, as for an unsteady force), the sentence or figure of the paper it comes from, and,
 //! where this code is known to differ, why. Every value of the table comes
 //! from the runs' tables ([`observe_run`]), never typed in.
 
@@ -33,8 +35,12 @@ pub struct Check {
     pub observable: String,
     /// The paper's value.
     pub paper: f64,
-    /// The largest `|ours - paper|` that passes.
+    /// The largest `|ours - paper|` that passes (with `beyond`, the
+    /// smallest that does not fail).
     pub tolerance: f64,
+    /// The check passes when `|ours - paper| > tolerance`: the paper states
+    /// the value is not `paper` (`"compare": "beyond"` in paper.json).
+    pub beyond: bool,
     /// Why this code differs, where it is known to.
     pub differs: Option<String>,
     /// The value this code is known to give instead (its converged one),
@@ -107,6 +113,22 @@ pub fn checks() -> Result<Vec<Check>, String> {
                         format!("paper.json: check {}: tolerance >= 0 missing", c["id"])
                     })?,
             };
+            let beyond = match c.get("compare").map(|v| v.as_str()) {
+                None | Some(Some("within")) => false,
+                Some(Some("beyond")) => true,
+                Some(other) => {
+                    return Err(format!(
+                        "paper.json: check {}: compare = {other:?}, allowed \"within\" (the default) or \"beyond\"",
+                        c["id"]
+                    ));
+                }
+            };
+            if beyond && half.is_some() {
+                return Err(format!(
+                    "paper.json: check {}: a range is compared within, not beyond",
+                    c["id"]
+                ));
+            }
             Ok(Check {
                 id: text("id")?,
                 quantity: text("quantity")?,
@@ -114,6 +136,7 @@ pub fn checks() -> Result<Vec<Check>, String> {
                 observable: text("observable")?,
                 paper,
                 tolerance,
+                beyond,
                 differs: c
                     .get("differs")
                     .and_then(|s| s.as_str())
@@ -171,15 +194,28 @@ pub const OBSERVABLES: [&str; 10] = [
 ];
 
 /// The observables read at a time: `r_o_at:T`, `m_o_at:T`, `u_max_at:T`,
-/// `f_r_at:T`, `defects_at:T`, `events_by:T`.
-pub const TIMED: [&str; 6] = [
+/// `f_r_at:T`, `defects_at:T`, `events_by:T`; and over the run's last W
+/// time units: `f_r_spread:W` (the largest minus the smallest wall-ward
+/// force there: 0 for a steady force). Each takes a number after the colon.
+pub const TIMED: [&str; 7] = [
     "r_o_at:",
     "m_o_at:",
     "u_max_at:",
     "f_r_at:",
     "defects_at:",
     "events_by:",
+    "f_r_spread:",
 ];
+
+/// The force on the object along the outward radius through its centre
+/// (the wall-ward force), or why a frame has none.
+fn wall_ward_force(r: &ObjectRow) -> Result<f64, &'static str> {
+    match (r.f_x, r.f_y) {
+        (Some(fx), Some(fy)) if r.r > 0.0 => Ok((fx * r.x + fy * r.y) / r.r),
+        (Some(_), Some(_)) => Err("the object is at the centre: no radial direction"),
+        _ => Err("the object table has no force (no /object messages)"),
+    }
+}
 
 /// Observable `name` of the run folder `dir`, from its `summary` table
 /// (its last row: the window that ends the run; the outcome's numbers: `r_eq` with its drift, `m_o`, `settle_time`,
@@ -189,8 +225,9 @@ pub const TIMED: [&str; 6] = [
 /// the run, `lam1_max_end`: the largest lam1 of its last frame, `r_o_at:T`:
 /// r_o at the frame nearest time T, within 1, `m_o_at:T` its m_o,
 /// `u_max_at:T` its largest fluid speed, `f_r_at:T` the force on the
-/// object along the outward radius and `defects_at:T` the number of +-1/2
-/// defects in the bulk) and its `events` table (`events_by:T`: the number
+/// object along the outward radius, `defects_at:T` the number of +-1/2
+/// defects in the bulk, `f_r_spread:W` the range of that force over the
+/// frames of the run's last W time units) and its `events` table (`events_by:T`: the number
 /// of defect events at times up to T).
 pub fn observe_run(name: &str, dir: &Path) -> Result<Observed, AnalyzeError> {
     if let Some((what, t)) = TIMED
@@ -201,6 +238,25 @@ pub fn observe_run(name: &str, dir: &Path) -> Result<Observed, AnalyzeError> {
             AnalyzeError::Observable(format!("`{name}`: not a time after the colon"))
         })?;
         let (rows, _) = read_table::<ObjectRow>(&table_path::<ObjectRow>(dir))?;
+        if what == "f_r_spread:" {
+            let Some(last) = rows.last() else {
+                return Ok(Observed::none("the object table is empty"));
+            };
+            if !(t > 0.0 && t.is_finite()) || rows[0].t > last.t - t {
+                return Ok(Observed::none(format!(
+                    "the run's frames span {} to {}: no window of {t} at its end",
+                    rows[0].t, last.t
+                )));
+            }
+            let mut range = (f64::INFINITY, f64::NEG_INFINITY);
+            for r in rows.iter().filter(|r| r.t >= last.t - t) {
+                match wall_ward_force(r) {
+                    Ok(f) => range = (range.0.min(f), range.1.max(f)),
+                    Err(why) => return Ok(Observed::none(format!("t = {}: {why}", r.t))),
+                }
+            }
+            return Ok(Observed::of(range.1 - range.0, None));
+        }
         if what == "events_by:" {
             // counted only where the run's frames reach T
             if rows.last().is_none_or(|r| r.t < t - 1.0) {
@@ -220,16 +276,9 @@ pub fn observe_run(name: &str, dir: &Path) -> Result<Observed, AnalyzeError> {
                     "m_o_at:" => Observed::of(r.m_o, None),
                     "u_max_at:" => Observed::of(r.u_max, None),
                     "defects_at:" => Observed::of(f64::from(r.n_plus + r.n_minus), None),
-                    // the force along the outward radius through the
-                    // object's centre (the wall-ward force)
-                    _ => match (r.f_x, r.f_y) {
-                        (Some(fx), Some(fy)) if r.r > 0.0 => {
-                            Observed::of((fx * r.x + fy * r.y) / r.r, None)
-                        }
-                        (Some(_), Some(_)) => {
-                            Observed::none("the object is at the centre: no radial direction")
-                        }
-                        _ => Observed::none("the object table has no force (no /object messages)"),
+                    _ => match wall_ward_force(r) {
+                        Ok(f) => Observed::of(f, None),
+                        Err(why) => Observed::none(why),
                     },
                 },
                 _ => Observed::none(format!("the run has no frame within 1 of t = {t}")),
@@ -276,18 +325,17 @@ pub fn observe_run(name: &str, dir: &Path) -> Result<Observed, AnalyzeError> {
 
 /// The row of `check` given what was observed.
 pub fn row(check: &Check, observed: &Observed) -> ValidationRow {
+    let known = |v: f64, k: f64| ((v - k).abs() <= check.tolerance) != check.beyond;
     let (status, note) = match observed.value {
         None => ("missing", observed.missing.clone()),
-        Some(v) if (v - check.paper).abs() <= check.tolerance => ("pass", None),
+        Some(v) if ((v - check.paper).abs() <= check.tolerance) != check.beyond => ("pass", None),
         Some(v) => match (&check.differs, check.differs_value) {
             (Some(why), None) => ("differs", Some(why.clone())),
-            (Some(why), Some(known)) if (v - known).abs() <= check.tolerance => {
-                ("differs", Some(why.clone()))
-            }
-            (Some(_), Some(known)) => (
+            (Some(why), Some(k)) if known(v, k) => ("differs", Some(why.clone())),
+            (Some(_), Some(k)) => (
                 "fail",
                 Some(format!(
-                    "neither the paper's value nor this code's known {known}"
+                    "neither the paper's value nor this code's known {k}"
                 )),
             ),
             (None, _) => ("fail", None),
@@ -301,6 +349,7 @@ pub fn row(check: &Check, observed: &Observed) -> ValidationRow {
         ours: observed.value,
         uncertainty: observed.uncertainty,
         tolerance: check.tolerance,
+        compare: if check.beyond { "beyond" } else { "within" }.into(),
         status: status.into(),
         note,
         source: check.source.clone(),
@@ -311,6 +360,15 @@ pub fn row(check: &Check, observed: &Observed) -> ValidationRow {
 /// width (0.025000000000000022 is 0.025).
 pub fn short(v: f64) -> String {
     format!("{}", (v * 1e9).round() / 1e9)
+}
+
+/// A row's tolerance as the table prints it: `> t` for a check that passes
+/// beyond it (the row's note says so).
+fn tolerance(r: &ValidationRow) -> String {
+    match r.compare.as_str() {
+        "beyond" => format!("> {}", short(r.tolerance)),
+        _ => short(r.tolerance),
+    }
 }
 
 /// The table as Markdown, one row per check.
@@ -329,7 +387,7 @@ pub fn markdown(rows: &[ValidationRow]) -> String {
             short(r.paper),
             num(r.ours),
             r.uncertainty.map_or("".to_string(), |u| format!("{u:.2e}")),
-            short(r.tolerance),
+            tolerance(r),
             r.status,
             r.note.as_deref().unwrap_or(""),
             r.source.replace('|', "\\|"),
@@ -421,6 +479,15 @@ mod tests {
         let beyond = observe_run("events_by:4", dir.path()).unwrap();
         assert_eq!(beyond.value, None);
         assert!(beyond.missing.unwrap().contains("does not reach t = 4"));
+        // the force's range over the last W: frames 1 and 2 (0.8, 1.0) for
+        // W = 1, all three (0.6 to 1.0) for W = 2; no window longer than
+        // the run
+        let spread = |w: &str| value(&format!("f_r_spread:{w}")).unwrap();
+        assert!((spread("1") - 0.2).abs() < 1e-12);
+        assert!((spread("2") - 0.4).abs() < 1e-12);
+        let long = observe_run("f_r_spread:3", dir.path()).unwrap();
+        assert_eq!(long.value, None);
+        assert!(long.missing.unwrap().contains("no window of 3"));
     }
 
     /// Every check of paper.json reads: a known observable, a paper value
@@ -433,8 +500,10 @@ mod tests {
             assert!(
                 OBSERVABLES.contains(&k.observable.as_str())
                     || k.observable == "aligned_r_eq"
-                    || k.observable.starts_with("r_o_at:")
-                    || k.observable.starts_with("m_o_at:"),
+                    || TIMED.iter().any(|p| k
+                        .observable
+                        .strip_prefix(p)
+                        .is_some_and(|t| t.parse::<f64>().is_ok())),
                 "{k:?}"
             );
             assert!(!k.source.is_empty() && k.paper.is_finite(), "{k:?}");
@@ -511,6 +580,7 @@ mod tests {
             observable: "r_eq".into(),
             paper: 1.0,
             tolerance: 0.01,
+            beyond: false,
             differs: None,
             differs_value: None,
             source: "s".into(),
@@ -531,5 +601,19 @@ mod tests {
             (r.status.as_str(), r.note.as_deref()),
             ("missing", Some("labelled chaotic"))
         );
+        // beyond: the paper says the value is not its number (an unsteady
+        // force's spread is not 0)
+        let k = Check {
+            paper: 0.0,
+            beyond: true,
+            differs: None,
+            differs_value: None,
+            ..k
+        };
+        assert_eq!(row(&k, &Observed::of(0.5, None)).status, "pass");
+        assert_eq!(row(&k, &Observed::of(0.005, None)).status, "fail");
+        let r = row(&k, &Observed::of(0.5, None));
+        assert_eq!(r.compare, "beyond");
+        assert!(markdown(&[r]).contains("| > 0.01 |"));
     }
 }

@@ -477,8 +477,13 @@ table!(
     ours: Option<f64>,
     /// Its uncertainty (spread over cycles, drift), when there is one.
     uncertainty: Option<f64>,
-    /// The largest |ours - paper| that passes.
+    /// The largest |ours - paper| that passes (`within`), or the least
+    /// that does not fail (`beyond`).
     tolerance: f64,
+    /// `within` (passes when |ours - paper| <= tolerance) or `beyond`
+    /// (passes when it is larger: the paper says the value is not its
+    /// number, as for an unsteady force).
+    compare: String,
     /// pass, fail, differs (fails, with a known reason), missing.
     status: String,
     /// The known reason of a difference, or why a value is missing.

@@ -5,9 +5,12 @@
 //! `validation.parquet` and `validation.md`.
 
 use super::sweep::{Execution, Runner, execute};
+use activenem_analyze::study;
 use activenem_analyze::validation::{Observed, checks, markdown, observe_run, row, short};
 use activenem_schemas::staged::Staged;
-use activenem_schemas::tables::{TableMeta, ValidationRow, table_path, write_table_staged};
+use activenem_schemas::tables::{
+    SummaryRow, TableMeta, ValidationRow, read_table, table_path, write_table_staged,
+};
 use activenem_sweep::manifest::{self, State};
 use activenem_sweep::spec::{Plan, Point, SlurmSpec};
 use anyhow::{Context, bail};
@@ -18,14 +21,15 @@ use std::process::ExitCode;
 /// Arguments of `activenem validate`.
 #[derive(Debug, clap::Args)]
 pub struct ValidateArgs {
-    /// The quick suite: the fixed point, the aligned model and a stretch of
-    /// the limit cycle from a shipped state (about 8 minutes here) [the
-    /// default].
+    /// The quick suite: the fixed point, the aligned model, the five held
+    /// objects and a stretch of the limit cycle from a shipped state
+    /// (about 10 minutes here with -j 2) [the default].
     #[arg(long, conflicts_with = "full")]
     pub quick: bool,
     /// The full suite: the quick one, the paper's chaotic starts to
-    /// t = 6000, its alpha = 5 limit cycle and five ramps of the fixed
-    /// point (about two hours here; `--list --full` gives each case's
+    /// t = 6000, its alpha = 5 limit cycle and six runs that vary alpha,
+    /// zeta and d_T from it, and five ramps of the fixed point (about
+    /// three hours here with -j 2; `--list --full` gives each case's
     /// time).
     #[arg(long)]
     pub full: bool,
@@ -192,7 +196,11 @@ pub fn validate(a: ValidateArgs) -> anyhow::Result<ExitCode> {
             println!("  {:<16} {what} (~{} min)", c.id, c.minutes);
             for k in wanted.iter().filter(|k| k.case == c.id) {
                 let (p, t) = (short(k.paper), short(k.tolerance));
-                println!("      {:<28} paper {p} +- {t}", k.id);
+                if k.beyond {
+                    println!("      {:<28} paper not {p}: beyond {t}", k.id);
+                } else {
+                    println!("      {:<28} paper {p} +- {t}", k.id);
+                }
             }
         }
         return Ok(ExitCode::SUCCESS);
@@ -266,7 +274,21 @@ pub fn validate(a: ValidateArgs) -> anyhow::Result<ExitCode> {
         };
         rows.push(row(k, &observed));
     }
-    let report = report(level, &cases, dir, &rows);
+    let charts = limit_cycle_charts(&cases, dir)?;
+    let mut report = report(level, &cases, dir, &rows);
+    if !charts.is_empty() {
+        report.push_str(
+            "\nThe limit cycle against each parameter (the runs that vary one parameter \
+             from the `limit_cycle` case and end on a cycle):\n\n",
+        );
+        for c in charts
+            .iter()
+            .filter(|c| c.extension().is_some_and(|e| e == "png"))
+        {
+            let rel = c.strip_prefix(dir).unwrap_or(c);
+            report.push_str(&format!("![{}]({})\n", rel.display(), rel.display()));
+        }
+    }
     let parquet = table_path::<ValidationRow>(dir);
     let md = dir.join("validation.md");
     let suite_text = std::fs::read_to_string(&a.suite).unwrap_or_default();
@@ -293,6 +315,56 @@ pub fn validate(a: ValidateArgs) -> anyhow::Result<ExitCode> {
     } else {
         ExitCode::SUCCESS
     })
+}
+
+/// The last summary row of a finished case's run.
+fn last_summary(dir: &Path, id: &str) -> Option<SummaryRow> {
+    if manifest::read_status(dir, id).state != State::Done {
+        return None;
+    }
+    let run = manifest::run_dir(dir, id);
+    read_table::<SummaryRow>(&table_path::<SummaryRow>(&run))
+        .ok()
+        .and_then(|(rows, _)| rows.into_iter().last())
+}
+
+/// Period and amplitude against each parameter, from the `limit_cycle`
+/// case and the cases whose run differs from it in that parameter alone
+/// (the fig:limit-prms ramps), under `DIR/charts/`; nothing when the suite
+/// has no such runs.
+fn limit_cycle_charts(cases: &[Case], dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    let Some(base) = last_summary(dir, "limit_cycle") else {
+        return Ok(Vec::new());
+    };
+    let rows: Vec<SummaryRow> = cases
+        .iter()
+        .filter(|c| c.id != "limit_cycle" && !c.is_aligned())
+        .filter_map(|c| last_summary(dir, &c.id))
+        .collect();
+    let same = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs());
+    let mut out = Vec::new();
+    for p in study::PARAMETERS {
+        let mut along: Vec<SummaryRow> = rows
+            .iter()
+            .filter(|r| {
+                r.container == base.container
+                    && study::PARAMETERS.iter().all(|q| {
+                        *q == p || same(study::parameter(r, q), study::parameter(&base, q))
+                    })
+                    && !same(study::parameter(r, p), study::parameter(&base, p))
+            })
+            .cloned()
+            .collect();
+        if along.is_empty() {
+            continue;
+        }
+        along.push(base.clone());
+        let charts = dir.join("charts");
+        std::fs::create_dir_all(&charts)
+            .with_context(|| format!("creating {}", charts.display()))?;
+        out.extend(study::dependence_charts(&along, p, &charts)?);
+    }
+    Ok(out)
 }
 
 /// `validation.md`: the cases with their resolution and run time, then the

@@ -11,8 +11,12 @@ fn smoke_suite(dir: &std::path::Path) -> std::path::PathBuf {
     let text = format!(
         "[[case]]\nid = \"fixed_point\"\nscene = \"{}\"\nsuites = [\"quick\"]\nminutes = 0.1\n\n\
          [[case]]\nid = \"aligned\"\nkind = \"aligned\"\nsuites = [\"quick\"]\nminutes = 0.1\n\n\
+         [[case]]\nid = \"held_r085\"\nscene = \"{}\"\nsuites = [\"quick\"]\nminutes = 0.1\n\n\
+         [[case]]\nid = \"held_r086\"\nscene = \"{}\"\nsuites = [\"quick\"]\nminutes = 0.1\n\n\
          [[case]]\nid = \"limit_cycle_x05\"\nscene = \"{}\"\nsuites = [\"quick\"]\nminutes = 0.1\n",
         scene("circle_fixed_point_smoke.toml"),
+        scene("circle_held_r085_smoke.toml"),
+        scene("circle_held_r086_smoke.toml"),
         scene("circle_limit_cycle_x05_smoke.toml")
     );
     let path = dir.join("suite.toml");
@@ -23,7 +27,7 @@ fn smoke_suite(dir: &std::path::Path) -> std::path::PathBuf {
 /// Every check of the suite's cases is a row; the overshoot is the largest
 /// r_o of the run's own object table; the aligned model's r_eq passes
 /// (0.871 against 0.872 +- 0.002); the smoke runs are too short to settle,
-/// so r_eq is missing and the run exits 1; a second call reuses both runs
+/// so r_eq is missing and the run exits 1; a second call reuses the runs
 /// and writes the same table.
 #[test]
 fn validate_reads_every_number_from_the_runs() {
@@ -50,6 +54,9 @@ fn validate_reads_every_number_from_the_runs() {
             "fixed_point.settle_time",
             "fixed_point.lam1_max",
             "aligned.r_eq",
+            "held_r085.steady",
+            "held_r085.m_o",
+            "held_r086.m_o",
             "limit_cycle_x05.label",
             "limit_cycle_x05.m_o"
         ]
@@ -74,11 +81,30 @@ fn validate_reads_every_number_from_the_runs() {
         md.contains("| aligned.r_eq |") && md.contains("**pass**"),
         "{md}"
     );
+    // the held objects' smoke runs (t = 2) have no 500-long window at
+    // their end, nor a frame at t = 2000: the checks are missing and say
+    // why; r_o = 0.86's m_o is compared beyond its tolerance
+    let h = get("held_r085.steady");
+    assert_eq!(
+        (h.status.as_str(), h.compare.as_str()),
+        ("missing", "within")
+    );
+    assert!(
+        h.note.as_deref().unwrap().contains("no window of 500"),
+        "{h:?}"
+    );
+    let h = get("held_r086.m_o");
+    assert_eq!(
+        (h.status.as_str(), h.compare.as_str()),
+        ("missing", "beyond")
+    );
+    assert!(h.note.as_deref().unwrap().contains("t = 2000"), "{h:?}");
+    assert!(md.contains("| > 0 |"), "{md}");
 
     let o = activenem(&args, dir.path());
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(stdout.contains("2 already done, 0 to run"), "{stdout}");
+    assert!(stdout.contains("4 already done, 0 to run"), "{stdout}");
     let (again, _) = read_table::<ValidationRow>(&out.join("validation.parquet")).unwrap();
     assert_eq!(again, rows);
 }
