@@ -278,8 +278,8 @@ pub fn validate(a: ValidateArgs) -> anyhow::Result<ExitCode> {
     let mut report = report(level, &cases, dir, &rows);
     if !charts.is_empty() {
         report.push_str(
-            "\nThe limit cycle against each parameter (the runs that vary one parameter \
-             from the `limit_cycle` case and end on a cycle):\n\n",
+            "\nThe limit cycle against each parameter (the `limit_cycle` case and the runs \
+             started from it that vary one parameter and end on a cycle):\n\n",
         );
         for c in charts
             .iter()
@@ -329,17 +329,23 @@ fn last_summary(dir: &Path, id: &str) -> Option<SummaryRow> {
 }
 
 /// Period and amplitude against each parameter, from the `limit_cycle`
-/// case and the cases whose run differs from it in that parameter alone
-/// (the fig:limit-prms ramps), under `DIR/charts/`; nothing when the suite
-/// has no such runs.
+/// case and the cases started from it (`from = "limit_cycle"`) whose run
+/// ends on a cycle and differs from it in that parameter alone (the
+/// fig:limit-prms ramps), under `DIR/charts/`; nothing when the suite has
+/// no such runs. A run that leaves the cycle is in the table, not here.
 fn limit_cycle_charts(cases: &[Case], dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     let Some(base) = last_summary(dir, "limit_cycle") else {
         return Ok(Vec::new());
     };
+    let periodic = |r: &SummaryRow| r.label == "limit_cycle" || r.label == "precessing";
+    if !periodic(&base) {
+        return Ok(Vec::new());
+    }
     let rows: Vec<SummaryRow> = cases
         .iter()
-        .filter(|c| c.id != "limit_cycle" && !c.is_aligned())
+        .filter(|c| c.from.as_deref() == Some("limit_cycle"))
         .filter_map(|c| last_summary(dir, &c.id))
+        .filter(periodic)
         .collect();
     let same = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs());
     let mut out = Vec::new();
