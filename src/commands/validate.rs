@@ -29,7 +29,7 @@ pub struct ValidateArgs {
     /// The full suite: the quick one, the paper's chaotic starts to
     /// t = 6000, its alpha = 5 limit cycle and six runs that vary alpha,
     /// zeta and d_T from it, and five ramps of the fixed point (about
-    /// three hours here with -j 2; `--list --full` gives each case's
+    /// two hours here with -j 2; `--list --full` gives each case's
     /// time).
     #[arg(long)]
     pub full: bool,
