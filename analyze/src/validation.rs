@@ -325,10 +325,11 @@ pub fn observe_run(name: &str, dir: &Path) -> Result<Observed, AnalyzeError> {
 
 /// The row of `check` given what was observed.
 pub fn row(check: &Check, observed: &Observed) -> ValidationRow {
+    // v passes against k: within the tolerance, or beyond it for `beyond`
     let known = |v: f64, k: f64| ((v - k).abs() <= check.tolerance) != check.beyond;
     let (status, note) = match observed.value {
         None => ("missing", observed.missing.clone()),
-        Some(v) if ((v - check.paper).abs() <= check.tolerance) != check.beyond => ("pass", None),
+        Some(v) if known(v, check.paper) => ("pass", None),
         Some(v) => match (&check.differs, check.differs_value) {
             (Some(why), None) => ("differs", Some(why.clone())),
             (Some(why), Some(k)) if known(v, k) => ("differs", Some(why.clone())),
@@ -363,7 +364,7 @@ pub fn short(v: f64) -> String {
 }
 
 /// A row's tolerance as the table prints it: `> t` for a check that passes
-/// beyond it (the row's note says so).
+/// beyond it (its `compare` is `beyond`).
 fn tolerance(r: &ValidationRow) -> String {
     match r.compare.as_str() {
         "beyond" => format!("> {}", short(r.tolerance)),
