@@ -9,13 +9,20 @@ the plotted time series. A blank or failed render (a uniform window, or the
 interface with empty views) fails one of these:
   - the picture has the requested size (or a whole multiple of it: the
     viewer renders at its scale factor, 2 under Xvfb here);
-  - no single colour covers more than 80 % of it;
-  - at least 200 distinct colours;
+  - no single colour covers more than 95 % of it (a blank window);
+  - at least 4,000 distinct colours (antialiased field pictures and plots);
   - at least 2 % of its pixels are saturated (the largest and smallest of
     R, G, B differ by more than 60), that is, show data.
 Prints the measured numbers either way; exits 1 on failure. Measured here
-(rerun 0.36.3, Xvfb, llvmpipe): the main job's replay 3.4 % saturated, a
-chaotic run's 4.1 %, a recording with one text line 0.7 % (fails).
+(rerun 0.36.3, Xvfb, llvmpipe): the main job's replay 3.5 % saturated with
+15,743 colours, a chaotic run's 4.1 %, a recording with one text line 0.7 %
+with 1,470 colours (fails). The commonest colour is the viewer's dark
+background, and how much of the window it covers depends on the frame the
+viewer shows when it takes the shot (29 % at the run's end, 82 % in a CI
+run that shot an early frame, 75 % for the one-line recording): it only
+catches a blank window, while the saturated share and the colour count
+tell data from an empty interface (10,793 colours and 5.6 % saturated in
+that CI run).
 """
 import sys
 
@@ -42,10 +49,10 @@ def main() -> int:
     scale = w // want[0]
     if scale < 1 or (w, h) != (scale * want[0], scale * want[1]):
         failures.append(f"size {w}x{h}, not a whole multiple of the requested {size}")
-    if top > 0.8 * n:
-        failures.append(f"one colour covers {top / n:.1%} (> 80 %)")
-    if len(colours) < 200:
-        failures.append(f"only {len(colours)} colours (< 200)")
+    if top > 0.95 * n:
+        failures.append(f"one colour covers {top / n:.1%} (> 95 %)")
+    if len(colours) < 4000:
+        failures.append(f"only {len(colours)} colours (< 4,000)")
     if saturated < 0.02 * n:
         failures.append(f"only {saturated / n:.2%} saturated pixels (< 2 %): no data shown")
     for f in failures:
