@@ -19,7 +19,7 @@ Prints the measured numbers either way; exits 1 on failure. Measured here
 with 1,470 colours (fails). The commonest colour is the viewer's dark
 background, and how much of the window it covers depends on the frame the
 viewer shows when it takes the shot (29 % at the run's end, 82 % in a CI
-run that shot an early frame, 75 % for the one-line recording): it only
+run whose picture is not kept, 75 % for the one-line recording): it only
 catches a blank window, while the saturated share and the colour count
 tell data from an empty interface (10,793 colours and 5.6 % saturated in
 that CI run).
