@@ -193,12 +193,14 @@ pub const OBSERVABLES: [&str; 10] = [
     "lam1_max_end",
 ];
 
-/// The observables read at a time: `r_o_at:T`, `m_o_at:T`, `u_max_at:T`,
-/// `f_r_at:T`, `defects_at:T`, `events_by:T`; and over the run's last W
-/// time units: `f_r_spread:W` (the largest minus the smallest wall-ward
-/// force there: 0 for a steady force). Each takes a number after the colon.
-pub const TIMED: [&str; 7] = [
+/// The observables read at a time: `r_o_at:T`, `angle_at:T`, `m_o_at:T`,
+/// `u_max_at:T`, `f_r_at:T`, `defects_at:T`, `events_by:T`; and over the
+/// run's last W time units: `f_r_spread:W` (the largest minus the smallest
+/// wall-ward force there: 0 for a steady force). Each takes a number after
+/// the colon.
+pub const TIMED: [&str; 8] = [
     "r_o_at:",
+    "angle_at:",
     "m_o_at:",
     "u_max_at:",
     "f_r_at:",
@@ -223,7 +225,11 @@ fn wall_ward_force(r: &ObjectRow) -> Result<f64, &'static str> {
 /// `events_per_cycle`, `limit_cycle` and `fixed_point`: 1 if the run is
 /// labelled so, else 0) and its `object` table (`r_o_max`: the largest r_o of
 /// the run, `lam1_max_end`: the largest lam1 of its last frame, `r_o_at:T`:
-/// r_o at the frame nearest time T, within 1, `m_o_at:T` its m_o,
+/// r_o at the frame nearest time T, within 1, `angle_at:T` the polar angle
+/// of the object's centre folded by the mirrors x -> -x and y -> -y
+/// (atan2(|y|, |x|) in degrees, 0 to 90: in the square 0 is a face's
+/// centre and 45 a corner, in the ellipse 0 the end of the major axis and
+/// 90 of the minor), `m_o_at:T` its m_o,
 /// `u_max_at:T` its largest fluid speed, `f_r_at:T` the force on the
 /// object along the outward radius, `defects_at:T` the number of +-1/2
 /// defects in the bulk, `f_r_spread:W` the range of that force over the
@@ -235,7 +241,7 @@ pub fn observe_run(name: &str, dir: &Path) -> Result<Observed, AnalyzeError> {
         .find_map(|p| name.strip_prefix(p).map(|t| (*p, t)))
     {
         let t: f64 = t.parse().map_err(|_| {
-            AnalyzeError::Observable(format!("`{name}`: not a time after the colon"))
+            AnalyzeError::Observable(format!("`{name}`: not a number after the colon"))
         })?;
         let (rows, _) = read_table::<ObjectRow>(&table_path::<ObjectRow>(dir))?;
         if what == "f_r_spread:" {
@@ -273,6 +279,10 @@ pub fn observe_run(name: &str, dir: &Path) -> Result<Observed, AnalyzeError> {
             {
                 Some(r) if (r.t - t).abs() <= 1.0 => match what {
                     "r_o_at:" => Observed::of(r.r, None),
+                    "angle_at:" if r.r == 0.0 => {
+                        Observed::none("the object is at the centre: no polar angle")
+                    }
+                    "angle_at:" => Observed::of(r.y.abs().atan2(r.x.abs()).to_degrees(), None),
                     "m_o_at:" => Observed::of(r.m_o, None),
                     "u_max_at:" => Observed::of(r.u_max, None),
                     "defects_at:" => Observed::of(f64::from(r.n_plus + r.n_minus), None),
@@ -433,6 +443,10 @@ mod tests {
             row(2, 0.5, 0.0, 0.03),
         ];
         (rows[1].n_plus, rows[1].n_minus) = (2, 3);
+        // frame 1 at polar angle -120 degrees, its force still 2 r outward
+        let (sin, cos) = (-120f64).to_radians().sin_cos();
+        (rows[1].x, rows[1].y) = (0.4 * cos, 0.4 * sin);
+        (rows[1].f_x, rows[1].f_y) = (Some(0.8 * cos), Some(0.8 * sin));
         write_table(
             &table_path::<ObjectRow>(dir.path()),
             &rows,
@@ -468,6 +482,9 @@ mod tests {
         assert_eq!(value("m_o_at:0"), Some(1.0));
         // f = (2 r, 0) at x_o = (r, 0): radial force 2 r
         assert_eq!(value("f_r_at:2"), Some(1.0));
+        // the polar angle folded by the two mirrors: -120 degrees is 60
+        assert!((value("angle_at:1").unwrap() - 60.0).abs() < 1e-12);
+        assert_eq!(value("angle_at:2"), Some(0.0));
         let far = observe_run("u_max_at:5", dir.path()).unwrap();
         assert_eq!(far.value, None);
         assert!(far.missing.unwrap().contains("no frame within 1 of t = 5"));

@@ -335,11 +335,11 @@ fn last_summary(dir: &Path, id: &str) -> Option<SummaryRow> {
 /// no such runs. A run that leaves the cycle is in the table, not here.
 fn limit_cycle_charts(cases: &[Case], dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     let Some(base) = last_summary(dir, "limit_cycle") else {
-        return Ok(Vec::new());
+        return remove_stale_charts(&dir.join("charts"), &[]).map(|()| Vec::new());
     };
     let periodic = |r: &SummaryRow| r.label == "limit_cycle" || r.label == "precessing";
     if !periodic(&base) {
-        return Ok(Vec::new());
+        return remove_stale_charts(&dir.join("charts"), &[]).map(|()| Vec::new());
     }
     let rows: Vec<SummaryRow> = cases
         .iter()
@@ -370,7 +370,26 @@ fn limit_cycle_charts(cases: &[Case], dir: &Path) -> anyhow::Result<Vec<PathBuf>
             .with_context(|| format!("creating {}", charts.display()))?;
         out.extend(study::dependence_charts(&along, p, &charts)?);
     }
+    remove_stale_charts(&dir.join("charts"), &out)?;
     Ok(out)
+}
+
+/// Removes the dependence charts of `charts` (`<quantity>_vs_<parameter>`,
+/// PNG and SVG) that this validation did not write, so the folder shows
+/// only what the runs now give. Called after the new charts are written.
+fn remove_stale_charts(charts: &Path, written: &[PathBuf]) -> anyhow::Result<()> {
+    for p in study::PARAMETERS {
+        for q in ["r_eq", "amplitude", "period"] {
+            for ext in ["png", "svg"] {
+                let f = charts.join(format!("{q}_vs_{p}.{ext}"));
+                if f.exists() && !written.contains(&f) {
+                    std::fs::remove_file(&f)
+                        .with_context(|| format!("removing the stale chart {}", f.display()))?;
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// `validation.md`: the cases with their resolution and run time, then the
@@ -414,4 +433,30 @@ fn report(level: &str, cases: &[Case], dir: &Path, rows: &[ValidationRow]) -> St
     s.push('\n');
     s.push_str(&markdown(rows));
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A dependence chart the validation did not write this time is removed;
+    /// the ones it wrote and files it does not own stay.
+    #[test]
+    fn stale_dependence_charts_are_removed() {
+        let dir = tempfile::tempdir().unwrap();
+        let charts = dir.path().join("charts");
+        std::fs::create_dir_all(&charts).unwrap();
+        let file = |name: &str| {
+            let f = charts.join(name);
+            std::fs::write(&f, b"x").unwrap();
+            f
+        };
+        let stale = file("period_vs_alpha.png");
+        let kept = file("amplitude_vs_zeta.svg");
+        let other = file("notes.png");
+        remove_stale_charts(&charts, std::slice::from_ref(&kept)).unwrap();
+        assert!(!stale.exists());
+        assert!(kept.exists());
+        assert!(other.exists());
+    }
 }
