@@ -180,7 +180,7 @@ impl Observed {
 }
 
 /// The observables [`observe_run`] reads.
-pub const OBSERVABLES: [&str; 10] = [
+pub const OBSERVABLES: [&str; 11] = [
     "r_eq",
     "m_o",
     "settle_time",
@@ -191,6 +191,7 @@ pub const OBSERVABLES: [&str; 10] = [
     "fixed_point",
     "r_o_max",
     "lam1_max_end",
+    "lam1_min_end",
 ];
 
 /// The observables read at a time: `r_o_at:T`, `angle_at:T`, `m_o_at:T`,
@@ -224,7 +225,8 @@ fn wall_ward_force(r: &ObjectRow) -> Result<f64, &'static str> {
 /// `period` and `amplitude` with their spread over settled cycles,
 /// `events_per_cycle`, `limit_cycle` and `fixed_point`: 1 if the run is
 /// labelled so, else 0) and its `object` table (`r_o_max`: the largest r_o of
-/// the run, `lam1_max_end`: the largest lam1 of its last frame, `r_o_at:T`:
+/// the run, `lam1_max_end` and `lam1_min_end`: the largest and smallest
+/// lam1 of its last frame (lam1 = 1/2 everywhere: isotropic), `r_o_at:T`:
 /// r_o at the frame nearest time T, within 1, `angle_at:T` the polar angle
 /// of the object's centre folded by the mirrors x -> -x and y -> -y
 /// (atan2(|y|, |x|) in degrees, 0 to 90: in the square 0 is a face's
@@ -295,16 +297,19 @@ pub fn observe_run(name: &str, dir: &Path) -> Result<Observed, AnalyzeError> {
             },
         );
     }
-    if ["r_o_max", "lam1_max_end"].contains(&name) {
+    if ["r_o_max", "lam1_max_end", "lam1_min_end"].contains(&name) {
         let (rows, _) = read_table::<ObjectRow>(&table_path::<ObjectRow>(dir))?;
         let Some(last) = rows.last() else {
             return Ok(Observed::none("the object table is empty"));
         };
-        return Ok(if name == "r_o_max" {
-            Observed::of(rows.iter().map(|r| r.r).fold(f64::MIN, f64::max), None)
-        } else {
-            Observed::of(last.lam1_max, None)
-        });
+        return Ok(Observed::of(
+            match name {
+                "r_o_max" => rows.iter().map(|r| r.r).fold(f64::MIN, f64::max),
+                "lam1_max_end" => last.lam1_max,
+                _ => last.lam1_min,
+            },
+            None,
+        ));
     }
     // a ramped run is analysed in windows: the outcome is the last one's
     let (rows, _) = read_table::<SummaryRow>(&table_path::<SummaryRow>(dir))?;
@@ -443,6 +448,7 @@ mod tests {
             row(2, 0.5, 0.0, 0.03),
         ];
         (rows[1].n_plus, rows[1].n_minus) = (2, 3);
+        rows[2].lam1_min = 0.02;
         // frame 1 at polar angle -120 degrees, its force still 2 r outward
         let (sin, cos) = (-120f64).to_radians().sin_cos();
         (rows[1].x, rows[1].y) = (0.4 * cos, 0.4 * sin);
@@ -482,6 +488,10 @@ mod tests {
         assert_eq!(value("m_o_at:0"), Some(1.0));
         // f = (2 r, 0) at x_o = (r, 0): radial force 2 r
         assert_eq!(value("f_r_at:2"), Some(1.0));
+        // the run's largest r_o; its last frame's largest and smallest lam1
+        assert_eq!(value("r_o_max"), Some(0.5));
+        assert_eq!(value("lam1_max_end"), Some(0.1));
+        assert_eq!(value("lam1_min_end"), Some(0.02));
         // the polar angle folded by the two mirrors: -120 degrees is 60
         assert!((value("angle_at:1").unwrap() - 60.0).abs() < 1e-12);
         assert_eq!(value("angle_at:2"), Some(0.0));
