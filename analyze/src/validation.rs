@@ -180,7 +180,7 @@ impl Observed {
 }
 
 /// The observables [`observe_run`] reads.
-pub const OBSERVABLES: [&str; 11] = [
+pub const OBSERVABLES: [&str; 12] = [
     "r_eq",
     "m_o",
     "settle_time",
@@ -189,6 +189,7 @@ pub const OBSERVABLES: [&str; 11] = [
     "events_per_cycle",
     "limit_cycle",
     "fixed_point",
+    "precessing",
     "r_o_max",
     "lam1_max_end",
     "lam1_min_end",
@@ -223,8 +224,8 @@ fn wall_ward_force(r: &ObjectRow) -> Result<f64, &'static str> {
 /// Observable `name` of the run folder `dir`, from its `summary` table
 /// (its last row: the window that ends the run; the outcome's numbers: `r_eq` with its drift, `m_o`, `settle_time`,
 /// `period` and `amplitude` with their spread over settled cycles,
-/// `events_per_cycle`, `limit_cycle` and `fixed_point`: 1 if the run is
-/// labelled so, else 0) and its `object` table (`r_o_max`: the largest r_o of
+/// `events_per_cycle`, `limit_cycle`, `fixed_point` and `precessing`: 1 if
+/// the run is labelled so, else 0) and its `object` table (`r_o_max`: the largest r_o of
 /// the run, `lam1_max_end` and `lam1_min_end`: the largest and smallest
 /// lam1 of its last frame (lam1 = 1/2 everywhere: isotropic), `r_o_at:T`:
 /// r_o at the frame nearest time T, within 1, `angle_at:T` the polar angle
@@ -328,7 +329,9 @@ pub fn observe_run(name: &str, dir: &Path) -> Result<Observed, AnalyzeError> {
         "period" => pick(s.period, s.period_std),
         "amplitude" => pick(s.amplitude, s.amplitude_std),
         "events_per_cycle" => pick(s.events_per_cycle, None),
-        "limit_cycle" | "fixed_point" => Observed::of(f64::from(u8::from(label == name)), None),
+        "limit_cycle" | "fixed_point" | "precessing" => {
+            Observed::of(f64::from(u8::from(label == name)), None)
+        }
         other => {
             return Err(AnalyzeError::Observable(format!(
                 "unknown observable `{other}` (known: {})",
