@@ -20,6 +20,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.collections import LineCollection
 import pyarrow.parquet as pq
 
 import figsave
@@ -68,8 +69,6 @@ def main():
         wx, wy = outline(geo)
         top.plot(wx, wy, color="black", lw=1.2)
         points = np.column_stack([x, y])
-        from matplotlib.collections import LineCollection
-
         seg = LineCollection(
             np.stack([points[:-1], points[1:]], axis=1), cmap="viridis", linewidths=1.5
         )
@@ -85,8 +84,10 @@ def main():
         top.legend(loc="lower left", fontsize=8)
         p = scene["physics"]
         title = label or scene.get("name", run)
-        top.set_title(f"{title}\nalpha = {p['alpha']}, zeta = {p['zeta']}, t = 0 to {t[-1]:.0f}")
-        fig.colorbar(seg, ax=top, label="t", shrink=0.7)
+        top.set_title(
+            f"{title}\nalpha = {p['alpha']}, zeta = {p['zeta']}, t = 0 to {t[-1]:.0f}", fontsize=10
+        )
+        fig.colorbar(seg, ax=top, label="t", shrink=0.7, pad=0.02, fraction=0.04)
         angle = np.degrees(np.arctan2(np.abs(y), np.abs(x)))
         bottom.plot(t, angle, color="C0", lw=1.2, label="atan2(|y_o|, |x_o|)")
         bottom.set_ylim(-3, 93)
