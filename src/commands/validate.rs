@@ -27,10 +27,12 @@ pub struct ValidateArgs {
     #[arg(long, conflicts_with = "full")]
     pub quick: bool,
     /// The full suite: the quick one, the paper's chaotic starts to
-    /// t = 6000, its alpha = 5 limit cycle and six runs that vary alpha,
-    /// zeta and d_T from it, and five ramps of the fixed point (about
-    /// two hours here with -j 2; `--list --full` gives each case's
-    /// time).
+    /// t = 6000, its alpha = 5 limit cycle and sixteen runs from it
+    /// (alpha, zeta and d_T varied, the flow's end at low zeta, the
+    /// spirograph), five ramps of the fixed point, and the square and the
+    /// ellipse (about four hours here with -j 2, the ellipse's 40,000
+    /// time units the longest run at 2.3 hours; `--list --full` gives
+    /// each case's time).
     #[arg(long)]
     pub full: bool,
     /// Only list the cases and checks of the suite, with expected run times.
@@ -183,8 +185,12 @@ pub fn validate(a: ValidateArgs) -> anyhow::Result<ExitCode> {
         .collect();
     if a.list {
         let minutes: f64 = cases.iter().map(|c| c.minutes).sum();
+        let longest = cases.iter().map(|c| c.minutes).fold(0.0, f64::max);
         println!(
-            "suite {level}: {} cases, {} checks, about {minutes:.0} minutes on 2 cores",
+            "suite {level}: {} cases, {} checks; their run times here sum to about \
+             {minutes:.0} minutes (-j 2 about halves that, but takes no less than the \
+             longest case, {longest:.0} minutes, and the runs that start from another's \
+             recording wait for all of the first ones)",
             cases.len(),
             wanted.len()
         );
