@@ -76,6 +76,10 @@ fn points(
         .collect()
 }
 
+/// The labels of a periodic outcome, whose runs have a period and an
+/// amplitude: a limit cycle through the centre and one that misses it.
+pub const PERIODIC: [&str; 2] = ["limit_cycle", "precessing"];
+
 /// The charts of one varying parameter: `r_eq_vs_<p>`, `amplitude_vs_<p>`,
 /// `period_vs_<p>` (each only when some run has the quantity). Returns the
 /// files.
@@ -103,7 +107,7 @@ pub fn dependence_charts(
         )?);
     }
     let periodic = |f: &dyn Fn(&SummaryRow) -> Option<(f64, f64)>| -> Vec<ErrorSeries> {
-        ["limit_cycle", "precessing"]
+        PERIODIC
             .iter()
             .map(|l| {
                 (

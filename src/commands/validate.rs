@@ -340,13 +340,17 @@ fn last_summary(dir: &Path, id: &str) -> Option<SummaryRow> {
 /// fig:limit-prms ramps), under `DIR/charts/`; nothing when the suite has
 /// no such runs. A run that leaves the cycle is in the table, not here.
 fn limit_cycle_charts(cases: &[Case], dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
-    let Some(base) = last_summary(dir, "limit_cycle") else {
-        return remove_stale_charts(&dir.join("charts"), &[]).map(|()| Vec::new());
+    let written = write_limit_cycle_charts(cases, dir)?;
+    remove_stale_charts(&dir.join("charts"), &written)?;
+    Ok(written)
+}
+
+/// The charts [`limit_cycle_charts`] keeps, written.
+fn write_limit_cycle_charts(cases: &[Case], dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    let periodic = |r: &SummaryRow| study::PERIODIC.contains(&r.label.as_str());
+    let Some(base) = last_summary(dir, "limit_cycle").filter(periodic) else {
+        return Ok(Vec::new());
     };
-    let periodic = |r: &SummaryRow| r.label == "limit_cycle" || r.label == "precessing";
-    if !periodic(&base) {
-        return remove_stale_charts(&dir.join("charts"), &[]).map(|()| Vec::new());
-    }
     let rows: Vec<SummaryRow> = cases
         .iter()
         .filter(|c| c.from.as_deref() == Some("limit_cycle"))
@@ -376,7 +380,6 @@ fn limit_cycle_charts(cases: &[Case], dir: &Path) -> anyhow::Result<Vec<PathBuf>
             .with_context(|| format!("creating {}", charts.display()))?;
         out.extend(study::dependence_charts(&along, p, &charts)?);
     }
-    remove_stale_charts(&dir.join("charts"), &out)?;
     Ok(out)
 }
 
