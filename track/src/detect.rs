@@ -68,20 +68,39 @@ pub struct Charges {
     pub n_minus: u32,
     /// Number of sub-cells with any other nonzero charge (should be 0).
     pub n_other: u32,
+    /// Whether the frame has no director: D isotropic to within
+    /// [`DIRECTOR_GAP_MIN`] at every node. Its windings are then rounding
+    /// noise, so its charges are undefined and every count is 0.
+    pub isotropic: bool,
 }
 
 impl Charges {
-    /// `m_o`.
+    /// Whether the frame has a director, so that its windings and charges
+    /// are defined.
+    pub fn defined(&self) -> bool {
+        !self.isotropic
+    }
+
+    /// `m_o`; NaN in a frame without a director.
     pub fn m_o(&self) -> f64 {
-        0.5 * self.half_o as f64
+        if self.defined() {
+            0.5 * self.half_o as f64
+        } else {
+            f64::NAN
+        }
     }
 
-    /// `m_wall`.
+    /// `m_wall`; NaN in a frame without a director.
     pub fn m_wall(&self) -> f64 {
-        0.5 * self.half_wall as f64
+        if self.defined() {
+            0.5 * self.half_wall as f64
+        } else {
+            f64::NAN
+        }
     }
 
-    /// Whether `sum of cell charges = m_wall - m_o` holds.
+    /// Whether `sum of cell charges = m_wall - m_o` holds; true in a frame
+    /// without a director, which has no charges to check.
     pub fn identity_holds(&self) -> bool {
         self.half_cells == self.half_wall - self.half_o
     }
@@ -133,6 +152,18 @@ pub enum FrameError {
 /// lam1 below which a recorded D is refused (the solver's nodal guard stops
 /// at -1e-12; the margin allows for other writers' rounding).
 pub const LAM1_FLOOR: f64 = -1e-9;
+
+/// Eigenvalue gap `lam2 - lam1 = 1 - 2 lam1` below which, at every node, a
+/// field has no director. There D is I/2 to the solver's accuracy and the
+/// director angle is rounding noise: in the paper's isotropic regime (the
+/// limit cycle's `zeta` ramped to 0.05, `lc_zeta_005` of the validation
+/// suite) the nodal windings turn into spurious "defects" (up to 36, and
+/// m_o = -4) once the largest gap over the nodes falls to 1.2e-12, while at
+/// 3.6e-11 they are still all 0. The floor lies well above that noise and
+/// far below any ordered field. It applies to the frame as a whole: a single
+/// node at D = I/2 (a defect core on a node) keeps its neighbours' windings,
+/// which the element polynomial gives. Test: `isotropic_field_has_no_charges`.
+pub const DIRECTOR_GAP_MIN: f64 = 1e-9;
 
 /// Everything found in one frame.
 #[derive(Debug, Clone, Default)]
@@ -239,6 +270,15 @@ impl FrameAnalyzer {
         r.other.clear();
         r.lam1_max = lam1_max;
         r.lam1_min = lam1_min;
+        // no director anywhere (1 - 2 lam1_min is the largest gap)
+        if 1.0 - 2.0 * lam1_min < DIRECTOR_GAP_MIN {
+            r.charges = Charges {
+                isotropic: true,
+                ..Charges::default()
+            };
+            r.nodal_disagreements = 0;
+            return Ok(&self.result);
+        }
         let theta = &self.theta;
         self.edges.update(theta, d11, d12);
         // a checked topology's loops are chains of mesh edges; the nodal

@@ -7,7 +7,8 @@
 //! * [`director`]: director angle, lam1, wrapped increments in half-units;
 //! * [`edges`]: the windings of the element polynomial along every edge;
 //! * [`detect`]: charges of every sub-cell, of the object and of the wall,
-//!   and the charge identity `sum of cells = m_wall - m_o`;
+//!   and the charge identity `sum of cells = m_wall - m_o`; a field with
+//!   nodes where D is isotropic (no director) has none of these;
 //! * [`cores`]: defect cores by Newton's method in the element interpolant,
 //!   lam1 there and the orientation of `+1/2` defects;
 //! * [`observe`]: the defects of one field as a `/defects` message (the
@@ -32,7 +33,7 @@ pub mod params;
 pub mod pipeline;
 pub mod synth;
 
-pub use detect::{Charges, Defect, FrameAnalyzer, FrameDefects, FrameError};
+pub use detect::{Charges, DIRECTOR_GAP_MIN, Defect, FrameAnalyzer, FrameDefects, FrameError};
 pub use error::TrackError;
 pub use observe::DefectObserver;
 pub use params::TrackParams;

@@ -47,6 +47,9 @@ pub struct Track {
     pub death_kind: Option<EventKind>,
     /// Observations in which it was seen.
     pub n_frames: u64,
+    /// Whether it ended because the next observation had no director
+    /// ([`Tracker::lose_director`]).
+    pub director_lost: bool,
 }
 
 /// An event with the observation where it is first seen.
@@ -134,8 +137,27 @@ impl Tracker {
             death_t: None,
             death_kind: None,
             n_frames: 0,
+            director_lost: false,
         });
         id
+    }
+
+    /// An observation without a director (an isotropic field, see
+    /// [`crate::detect::DIRECTOR_GAP_MIN`]): its windings are undefined, so
+    /// the live tracks end at the last observation, marked
+    /// [`Track::director_lost`] and with no event, and the next observation
+    /// starts afresh as a first one does (its defects are born without an
+    /// event, and no charge change is explained across the gap).
+    pub fn lose_director(&mut self) {
+        if let Some((frame_prev, t_prev, _, _)) = self.prev.take() {
+            for l in &self.live {
+                let tr = &mut self.tracks[l.track];
+                tr.death_frame = Some(frame_prev);
+                tr.death_t = Some(t_prev);
+                tr.director_lost = true;
+            }
+        }
+        self.live.clear();
     }
 
     /// Adds frame `frame` at time `t` with its defects and charges (half-units

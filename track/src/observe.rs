@@ -59,6 +59,7 @@ impl DefectObserver {
         m.n_minus = ch.n_minus;
         m.n_other = ch.n_other;
         m.identity_holds = ch.identity_holds();
+        m.isotropic = ch.isotropic;
         m.lam1_min = found.lam1_min;
         m.lam1_max = found.lam1_max;
         m.core_tolerance = self.core_tolerance;

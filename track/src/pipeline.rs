@@ -120,8 +120,8 @@ impl FrameTracker {
             u_x: f64::NAN,
             u_y: f64::NAN,
             omega: f64::NAN,
-            m_o: 0.5 * f64::from(o.half_o),
-            m_wall: 0.5 * f64::from(o.half_wall),
+            m_o: charge(&o, o.half_o),
+            m_wall: charge(&o, o.half_wall),
             lam1_max: o.lam1_max,
             lam1_min: o.lam1_min,
             u_max: f64::NAN,
@@ -156,7 +156,8 @@ impl FrameTracker {
         Ok(())
     }
 
-    /// Links one observation, at frame `frame` or between frames.
+    /// Links one observation, at frame `frame` or between frames; one
+    /// without a director ends the live tracks (see [`Tracker::lose_director`]).
     fn link(&mut self, frame: Option<u64>, o: &proto::DefectObservation) {
         self.obs.clear();
         for d in &o.defects {
@@ -171,9 +172,15 @@ impl FrameTracker {
                 d_wall: d.d_wall,
             });
         }
-        let ids = self
-            .tracker
-            .push(self.linked, o.t, &self.obs, o.half_o, o.half_wall);
+        let ids: &[usize] = if o.isotropic {
+            // no director (and no defects): the live tracks end at the last
+            // observation
+            self.tracker.lose_director();
+            &[]
+        } else {
+            self.tracker
+                .push(self.linked, o.t, &self.obs, o.half_o, o.half_wall)
+        };
         self.linked += 1;
         self.first_defect_row = self.out.defects.len();
         let step = Some(o.step);
@@ -234,7 +241,9 @@ impl FrameTracker {
                     birth_kind: kind(tr.birth_kind).unwrap_or_else(|| "initial".into()),
                     death_t: tr.death_t,
                     death_frame: tr.death_frame.and(last),
-                    death_kind: if tr.death_frame.is_some() {
+                    death_kind: if tr.director_lost {
+                        Some("isotropic".into())
+                    } else if tr.death_frame.is_some() {
                         Some(kind(tr.death_kind).unwrap_or_else(|| "unbalanced".into()))
                     } else {
                         None
@@ -268,6 +277,16 @@ impl FrameTracker {
             })
             .collect();
         self.out
+    }
+}
+
+/// A charge in half-units as a number, NaN for an observation without a
+/// director.
+fn charge(o: &proto::DefectObservation, half: i32) -> f64 {
+    if o.isotropic {
+        f64::NAN
+    } else {
+        0.5 * f64::from(half)
     }
 }
 

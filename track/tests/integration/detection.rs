@@ -398,3 +398,62 @@ fn a_nodal_winding_without_a_zero_is_not_a_defect() {
         "{defects} defects, {disagreements} disagreements"
     );
 }
+
+/// D = I/2 to rounding at every node (the gap lam2 - lam1 of 1e-13, random
+/// director angles: the noise of an isotropic run) has no director: no
+/// defects, the charges undefined. The same random angles at a gap of 1e-6, above the
+/// floor, do give windings (they are not defects of any field, which is why
+/// the floor is there), and an ordered field with a gap of only 2e-9 keeps
+/// its charges.
+#[test]
+fn isotropic_field_has_no_charges() {
+    use activenem_track::DIRECTOR_GAP_MIN;
+    let topo = MeshTopology::o_grid(3, 24, 4);
+    let (x, y) = circle_nodes(&topo, (0.2, 0.0), 1.0, 2.0);
+    let mut rng = Lcg(11);
+    let angles: Vec<f64> = (0..x.len()).map(|_| PI * rng.next()).collect();
+    let noise = |gap: f64| -> (Vec<f64>, Vec<f64>) {
+        angles
+            .iter()
+            .map(|&t| {
+                (
+                    0.5 + 0.5 * gap * (2.0 * t).cos(),
+                    0.5 * gap * (2.0 * t).sin(),
+                )
+            })
+            .unzip()
+    };
+    let mut a = FrameAnalyzer::new(topo.clone());
+    let (d11, d12) = noise(1e-6);
+    let r = a.analyze(&x, &y, &d11, &d12).unwrap();
+    assert!(r.charges.defined());
+    assert!(r.defects.len() > 10, "{} windings", r.defects.len());
+    let (d11, d12) = noise(1e-13);
+    let r = a.analyze(&x, &y, &d11, &d12).unwrap().clone();
+    assert!(r.charges.isotropic && !r.charges.defined());
+    assert!(r.defects.is_empty() && r.other.is_empty());
+    assert_eq!((r.charges.n_plus, r.charges.n_minus), (0, 0));
+    assert!(r.charges.m_o().is_nan() && r.charges.m_wall().is_nan());
+    assert!(r.charges.identity_holds());
+    // one node at D = I/2 (a core on a node) leaves the field ordered
+    let field = SyntheticField {
+        object_centre: (0.2, 0.0),
+        object_winding: 1.0,
+        ..Default::default()
+    };
+    let (mut d11, mut d12) = field.sample(&x, &y);
+    (d11[40], d12[40]) = (0.5, 0.0);
+    let r = a.analyze(&x, &y, &d11, &d12).unwrap();
+    assert!(r.charges.defined());
+    assert_eq!(r.charges.m_o(), 1.0);
+    // an ordered field just above the floor keeps its charges
+    let weak = SyntheticField {
+        lam1_far: 0.5 - DIRECTOR_GAP_MIN,
+        ..field
+    };
+    let (d11, d12) = weak.sample(&x, &y);
+    let r = a.analyze(&x, &y, &d11, &d12).unwrap();
+    assert!(r.charges.defined());
+    assert_eq!((r.charges.m_o(), r.charges.m_wall()), (1.0, 1.0));
+    assert!(r.defects.is_empty());
+}

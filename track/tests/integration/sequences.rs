@@ -73,8 +73,15 @@ fn run_every(fields: &[SyntheticField], objects: &[proto::ObjectState], dt: f64)
                 .all(|d| d.charge == tr.charge)
         );
     }
-    // the object table's counts match the defect rows
+    // the object table's counts match the defect rows; a frame without a
+    // director has neither charges nor defects
     for o in &objects {
+        if o.m_o.is_nan() {
+            assert!(o.m_wall.is_nan(), "frame {}", o.frame);
+            assert_eq!((o.n_plus, o.n_minus, o.n_other), (0, 0, 0));
+            assert!(defects.iter().all(|d| d.frame != Some(o.frame)));
+            continue;
+        }
         let n = |q: f64| {
             defects
                 .iter()
@@ -481,4 +488,50 @@ fn an_emission_first_seen_far_from_the_object_is_the_objects() {
     let (e, travel) = only_event(&t);
     assert_eq!(e, ("object_emission", "object", 2, 0.5, 0.0, true));
     assert!((travel.unwrap() - 0.45).abs() < 0.03, "{travel:?}");
+}
+
+/// A field that turns isotropic (to 1e-13, below the detector's director
+/// floor) and orders again: the tracks end at the last frame with a
+/// director, marked `isotropic`, no event is made of the gap, and the
+/// defects after it start new tracks as in a first frame.
+#[test]
+fn isotropic_frames_end_tracks_without_events() {
+    let lam1_far = [0.02, 0.02, 0.02, 0.5 - 1e-13, 0.5 - 1e-13, 0.02, 0.02];
+    let fields: Vec<SyntheticField> = lam1_far
+        .iter()
+        .map(|&l| SyntheticField {
+            object_centre: (0.2, 0.0),
+            background: 0.3,
+            defects: vec![(-1.3, -0.1, 0.5), (-1.3, 0.5, -0.5)],
+            lam1_far: l,
+            ..Default::default()
+        })
+        .collect();
+    let t = run(&fields, &[]);
+    assert!(t.events.is_empty(), "{:?}", t.events);
+    let m_o: Vec<f64> = t.objects.iter().map(|o| o.m_o).collect();
+    assert!(m_o[3].is_nan() && m_o[4].is_nan(), "{m_o:?}");
+    assert!([0, 1, 2, 5, 6].iter().all(|&i| m_o[i] == 0.0), "{m_o:?}");
+    let ends: Vec<_> = t
+        .tracks
+        .iter()
+        .map(|tr| {
+            (
+                tr.charge,
+                tr.birth_frame,
+                tr.birth_kind.as_str(),
+                tr.death_frame,
+                tr.death_kind.as_deref(),
+            )
+        })
+        .collect();
+    assert_eq!(
+        ends,
+        [
+            (-0.5, Some(0), "initial", Some(2), Some("isotropic")),
+            (0.5, Some(0), "initial", Some(2), Some("isotropic")),
+            (-0.5, Some(5), "initial", None, None),
+            (0.5, Some(5), "initial", None, None),
+        ]
+    );
 }
