@@ -30,9 +30,9 @@ pub struct ValidateArgs {
     /// t = 6000, its alpha = 5 limit cycle and sixteen runs from it
     /// (alpha, zeta and d_T varied, the flow's end at low zeta, the
     /// spirograph), five ramps of the fixed point, and the square and the
-    /// ellipse (about four hours here with -j 2, the ellipse's 40,000
-    /// time units the longest run at 2.3 hours; `--list --full` gives
-    /// each case's time).
+    /// ellipse (its cases sum to about six CPU hours here, about three
+    /// hours with -j 2, the chaotic starts the longest runs at 40 minutes;
+    /// `--list --full` gives each case's time).
     #[arg(long)]
     pub full: bool,
     /// Only list the cases and checks of the suite, with expected run times.
