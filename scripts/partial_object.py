@@ -21,15 +21,11 @@ from mcap.stream_reader import StreamReader
 from mcap_protobuf.decoder import DecoderFactory
 
 from container_runs import outline
+from script_args import path_and_span
 
 
 def main():
-    if len(sys.argv) not in (2, 3):
-        sys.exit(__doc__)
-    path = sys.argv[1]
-    every = float(sys.argv[2]) if len(sys.argv) == 3 else 1000.0
-    if not every > 0:
-        sys.exit(f"EVERY = {sys.argv[2]}: must be a positive number of time units")
+    path, every = path_and_span(__doc__, "EVERY", 1000.0)
     schemas, channels, scene, rows = {}, {}, None, []
     decode = DecoderFactory()
     next_t = 0.0

@@ -18,6 +18,8 @@ import tomllib
 
 import pyarrow.parquet as pq
 
+from script_args import path_and_span
+
 
 def ramped(physics, key, t):
     """The parameter `key` at time t."""
@@ -34,14 +36,12 @@ def ramped(physics, key, t):
 
 
 def main():
-    if len(sys.argv) not in (2, 3):
-        sys.exit(__doc__)
-    run = sys.argv[1]
-    width = float(sys.argv[2]) if len(sys.argv) == 3 else 250.0
-    if not width > 0:
-        sys.exit(f"WINDOW = {sys.argv[2]}: must be a positive number of time units")
-    with open(f"{run}/scenario.toml", "rb") as f:
-        physics = tomllib.load(f)["physics"]
+    run, width = path_and_span(__doc__, "WINDOW", 250.0)
+    try:
+        with open(f"{run}/scenario.toml", "rb") as f:
+            physics = tomllib.load(f)["physics"]
+    except OSError as e:
+        sys.exit(f"RUN_DIR = {run}: no scenario.toml to read ({e.strerror})")
     keys = [k for k in ("alpha", "zeta", "d_t") if k in physics.get("ramp", {})]
     o = pq.read_table(f"{run}/object.parquet", columns=["t", "r", "m_o"]).to_pydict()
     ev = pq.read_table(f"{run}/events.parquet", columns=["t"]).to_pydict()["t"]
