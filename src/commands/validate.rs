@@ -29,7 +29,7 @@ pub struct ValidateArgs {
     /// The full suite: the quick one, the paper's chaotic starts to
     /// t = 6000, its alpha = 5 limit cycle and nineteen runs from it
     /// (alpha, zeta and d_T varied, past the bounds where the cycle ends,
-    /// the flow's end at low zeta, the spirograph), five ramps of the fixed
+    /// the flow's end at low zeta, the spirograph), six ramps of the fixed
     /// point, and the square and the ellipse (its cases sum to about
     /// seven CPU hours here, about three and a half hours with -j 2, the
     /// chaotic starts the longest runs at 40 minutes;
