@@ -60,10 +60,13 @@ def main():
     )
     for i, spec in enumerate(specs):
         run, _, label = spec.partition(":")
-        with open(f"{run}/scenario.toml", "rb") as f:
-            scene = tomllib.load(f)
+        try:
+            with open(f"{run}/scenario.toml", "rb") as f:
+                scene = tomllib.load(f)
+            cols = pq.read_table(f"{run}/object.parquet").to_pydict()
+        except OSError as e:
+            sys.exit(f"RUN_DIR = {run}: needs scenario.toml and object.parquet ({e})")
         geo = scene["geometry"]
-        cols = pq.read_table(f"{run}/object.parquet").to_pydict()
         t, x, y, m_o = (np.array(cols[k]) for k in ("t", "x", "y", "m_o"))
         top, bottom = axes[0][i], axes[1][i]
         wx, wy = outline(geo)

@@ -13,6 +13,7 @@ folder of `activenem run`, or DIR/runs/<case> of `activenem validate`).
 
     python3 scripts/ramp_windows.py RUN_DIR [WINDOW]
 """
+import math
 import sys
 import tomllib
 
@@ -48,10 +49,14 @@ def main():
     t_end = o["t"][-1]
     print("  window        " + "".join(f"{k:>9}" for k in keys)
           + "   min r_o   max r_o  centre  events  m_o")
-    a = o["t"][0]
-    while a < t_end:
+    t0 = o["t"][0]
+    for w in range(max(1, math.ceil((t_end - t0) / width - 1e-9))):
+        a = t0 + w * width
         b = min(a + width, t_end)
         idx = [i for i, t in enumerate(o["t"]) if a <= t <= b]
+        if not idx:
+            sys.exit(f"WINDOW = {width:g}: the window [{a:g}, {b:g}] holds no frame; "
+                     "take a window longer than the output interval")
         r = [o["r"][i] for i in idx]
         m = sorted({o["m_o"][i] for i in idx if o["m_o"][i] == o["m_o"][i]})
         n_ev = sum(1 for t in ev if a < t <= b)
@@ -60,7 +65,6 @@ def main():
         centre = "yes" if min(r) < 0.1 * max(r) else "no"
         print(f"{a:7.0f}-{b:<7.0f}{vals}  {min(r):8.4f}  {max(r):8.4f}  {centre:>6}  {n_ev:6d}  "
               + ",".join(f"{v:+g}" for v in m))
-        a = b
 
 
 if __name__ == "__main__":

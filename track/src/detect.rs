@@ -75,28 +75,14 @@ pub struct Charges {
 }
 
 impl Charges {
-    /// Whether the frame has a director, so that its windings and charges
-    /// are defined.
-    pub fn defined(&self) -> bool {
-        !self.isotropic
-    }
-
     /// `m_o`; NaN in a frame without a director.
     pub fn m_o(&self) -> f64 {
-        if self.defined() {
-            0.5 * self.half_o as f64
-        } else {
-            f64::NAN
-        }
+        charge(self.half_o, self.isotropic)
     }
 
     /// `m_wall`; NaN in a frame without a director.
     pub fn m_wall(&self) -> f64 {
-        if self.defined() {
-            0.5 * self.half_wall as f64
-        } else {
-            f64::NAN
-        }
+        charge(self.half_wall, self.isotropic)
     }
 
     /// Whether `sum of cell charges = m_wall - m_o` holds; true in a frame
@@ -152,6 +138,16 @@ pub enum FrameError {
 /// lam1 below which a recorded D is refused (the solver's nodal guard stops
 /// at -1e-12; the margin allows for other writers' rounding).
 pub const LAM1_FLOOR: f64 = -1e-9;
+
+/// A charge counted in half-units as a number: `half / 2`, NaN when the
+/// field has no director (`isotropic`), whose windings are undefined.
+pub fn charge(half: i32, isotropic: bool) -> f64 {
+    if isotropic {
+        f64::NAN
+    } else {
+        0.5 * f64::from(half)
+    }
+}
 
 /// Eigenvalue gap `lam2 - lam1 = 1 - 2 lam1` below which, at every node, a
 /// field has no director. There D is I/2 to the solver's accuracy and the

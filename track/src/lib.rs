@@ -7,8 +7,8 @@
 //! * [`director`]: director angle, lam1, wrapped increments in half-units;
 //! * [`edges`]: the windings of the element polynomial along every edge;
 //! * [`detect`]: charges of every sub-cell, of the object and of the wall,
-//!   and the charge identity `sum of cells = m_wall - m_o`; a field with
-//!   nodes where D is isotropic (no director) has none of these;
+//!   and the charge identity `sum of cells = m_wall - m_o`; a field that
+//!   is isotropic at every node (no director) has none of these;
 //! * [`cores`]: defect cores by Newton's method in the element interpolant,
 //!   lam1 there and the orientation of `+1/2` defects;
 //! * [`observe`]: the defects of one field as a `/defects` message (the

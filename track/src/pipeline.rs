@@ -2,7 +2,7 @@
 //! `events`.
 
 use crate::TrackParams;
-use crate::detect::FrameError;
+use crate::detect::{FrameError, charge};
 use crate::error::TrackError;
 use crate::link::{Observation, Tracker};
 use crate::observe::DefectObserver;
@@ -120,8 +120,8 @@ impl FrameTracker {
             u_x: f64::NAN,
             u_y: f64::NAN,
             omega: f64::NAN,
-            m_o: charge(&o, o.half_o),
-            m_wall: charge(&o, o.half_wall),
+            m_o: charge(o.half_o, o.isotropic),
+            m_wall: charge(o.half_wall, o.isotropic),
             lam1_max: o.lam1_max,
             lam1_min: o.lam1_min,
             u_max: f64::NAN,
@@ -277,16 +277,6 @@ impl FrameTracker {
             })
             .collect();
         self.out
-    }
-}
-
-/// A charge in half-units as a number, NaN for an observation without a
-/// director.
-fn charge(o: &proto::DefectObservation, half: i32) -> f64 {
-    if o.isotropic {
-        f64::NAN
-    } else {
-        0.5 * f64::from(half)
     }
 }
 

@@ -426,11 +426,11 @@ fn isotropic_field_has_no_charges() {
     let mut a = FrameAnalyzer::new(topo.clone());
     let (d11, d12) = noise(1e-6);
     let r = a.analyze(&x, &y, &d11, &d12).unwrap();
-    assert!(r.charges.defined());
+    assert!(!r.charges.isotropic);
     assert!(r.defects.len() > 10, "{} windings", r.defects.len());
     let (d11, d12) = noise(1e-13);
     let r = a.analyze(&x, &y, &d11, &d12).unwrap().clone();
-    assert!(r.charges.isotropic && !r.charges.defined());
+    assert!(r.charges.isotropic);
     assert!(r.defects.is_empty() && r.other.is_empty());
     assert_eq!((r.charges.n_plus, r.charges.n_minus), (0, 0));
     assert!(r.charges.m_o().is_nan() && r.charges.m_wall().is_nan());
@@ -444,7 +444,7 @@ fn isotropic_field_has_no_charges() {
     let (mut d11, mut d12) = field.sample(&x, &y);
     (d11[40], d12[40]) = (0.5, 0.0);
     let r = a.analyze(&x, &y, &d11, &d12).unwrap();
-    assert!(r.charges.defined());
+    assert!(!r.charges.isotropic);
     assert_eq!(r.charges.m_o(), 1.0);
     // an ordered field just above the floor keeps its charges
     let weak = SyntheticField {
@@ -453,7 +453,7 @@ fn isotropic_field_has_no_charges() {
     };
     let (d11, d12) = weak.sample(&x, &y);
     let r = a.analyze(&x, &y, &d11, &d12).unwrap();
-    assert!(r.charges.defined());
+    assert!(!r.charges.isotropic);
     assert_eq!((r.charges.m_o(), r.charges.m_wall()), (1.0, 1.0));
     assert!(r.defects.is_empty());
 }
